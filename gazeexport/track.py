@@ -1,0 +1,122 @@
+"""GazeTrack: recorded or sampled eye behaviour over time, and its CSV exchange format.
+
+Conventions (the data set's, see DESIGN.md):
+- ``time``: seconds, strictly increasing.
+- ``x``, ``y``: gaze in device space, [0, 1] each; x grows to the wearer's right, y grows
+  downward (image rows); (0.5, 0.5) is straight ahead.
+- ``pupil_mm``: pupil diameter in millimetres.
+- ``blink``: 1 while the eyelids are closed (a blink), else 0.
+
+CSV: a header ``time,x,y,pupil_mm,blink`` and one row per sample.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+CSV_COLUMNS = ("time", "x", "y", "pupil_mm", "blink")
+PUPIL_RANGE_MM = (1.0, 10.0)
+"""Diameters a human pupil can take; a track outside it is rejected as bad input."""
+
+
+@dataclass(frozen=True)
+class GazeTrack:
+    """One eye-behaviour track; arrays of equal length N (see the module docstring for units)."""
+
+    time: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    pupil_mm: np.ndarray
+    blink: np.ndarray
+
+    def __post_init__(self) -> None:
+        arrays = {name: np.asarray(getattr(self, name), dtype=np.float64) for name in CSV_COLUMNS}
+        arrays["blink"] = arrays["blink"].astype(np.uint8) if _is_binary(arrays["blink"]) else arrays["blink"]
+        for name, values in arrays.items():
+            object.__setattr__(self, name, values)
+        _check(arrays)
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+    @property
+    def duration(self) -> float:
+        """Seconds from the first to the last sample."""
+        return float(self.time[-1] - self.time[0])
+
+
+def _is_binary(values: np.ndarray) -> bool:
+    return bool(np.all((values == 0) | (values == 1)))
+
+
+def _check(arrays: dict[str, np.ndarray]) -> None:
+    lengths = {len(values) for values in arrays.values()}
+    if any(values.ndim != 1 for values in arrays.values()) or len(lengths) != 1:
+        raise InputError("track columns must be 1-D arrays of one common length")
+    if lengths == {0}:
+        raise InputError("track is empty: it needs at least two samples")
+    if lengths == {1}:
+        raise InputError("track has one sample: it needs at least two")
+    for name, values in arrays.items():
+        bad = np.flatnonzero(~np.isfinite(values))
+        if len(bad):
+            raise InputError(f"track column {name!r} has a non-finite value at row {bad[0] + 1}")
+    steps = np.diff(arrays["time"])
+    if np.any(steps <= 0):
+        row = int(np.flatnonzero(steps <= 0)[0]) + 2
+        raise InputError(f"track time must increase strictly; row {row} does not")
+    for name, (low, high) in (("x", (0.0, 1.0)), ("y", (0.0, 1.0)), ("pupil_mm", PUPIL_RANGE_MM)):
+        values = arrays[name]
+        bad = np.flatnonzero((values < low) | (values > high))
+        if len(bad):
+            row = bad[0]
+            raise InputError(
+                f"track column {name!r} is {values[row]:g} at row {row + 1}; allowed is {low:g} to {high:g}"
+            )
+    if not _is_binary(arrays["blink"]):
+        row = int(np.flatnonzero((arrays["blink"] != 0) & (arrays["blink"] != 1))[0])
+        raise InputError(f"track column 'blink' is {arrays['blink'][row]:g} at row {row + 1}; allowed is 0 or 1")
+
+
+def read_track_csv(path: Path) -> GazeTrack:
+    """Read a track CSV (header ``time,x,y,pupil_mm,blink``); InputError names what is wrong."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"track file {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise InputError(f"cannot read track file {path}: {error}") from None
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows:
+        raise InputError(f"track file {path} is empty")
+    header = [name.strip() for name in rows[0]]
+    missing = [name for name in CSV_COLUMNS if name not in header]
+    if missing:
+        raise InputError(f"track file {path} lacks column(s) {', '.join(missing)}; expected {','.join(CSV_COLUMNS)}")
+    columns = [header.index(name) for name in CSV_COLUMNS]
+    values = np.empty((len(rows) - 1, len(CSV_COLUMNS)))
+    for number, row in enumerate(rows[1:], start=2):
+        try:
+            values[number - 2] = [float(row[column]) for column in columns]
+        except (IndexError, ValueError):
+            raise InputError(f"track file {path} line {number} is not {len(header)} numbers: {','.join(row)!r}") from None
+    try:
+        return GazeTrack(*values.T)
+    except InputError as error:
+        raise InputError(f"track file {path}: {error}") from None
+
+
+def track_csv_bytes(track: GazeTrack) -> bytes:
+    """The track as CSV text; floats written with repr precision so a round trip is exact."""
+    lines = [",".join(CSV_COLUMNS)]
+    columns = (track.time, track.x, track.y, track.pupil_mm)
+    for t, x, y, pupil, blink in zip(*(column.tolist() for column in columns), track.blink.tolist()):
+        lines.append(f"{t!r},{x!r},{y!r},{pupil!r},{int(blink)}")
+    return ("\n".join(lines) + "\n").encode("ascii")
