@@ -1,0 +1,106 @@
+"""The ``gazeexport`` command line. Bad input: one line on stderr, exit status 2."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+import rigs
+
+from . import __version__
+from .animate import animate
+from .atomic import check_writable, write_files
+from .errors import InputError
+from .hoppe import read_participant
+from .track import read_track_csv
+from .validate import validate_file
+from .writers import TRACK_ONLY, WRITERS, known, output_paths
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="gazeexport")
+def cli() -> None:
+    """Personality-driven eye animation as glTF and USD assets that engines play as they are."""
+
+
+@cli.command()
+@click.argument("track_csv", required=False, type=click.Path(path_type=Path, dir_okay=False))
+@click.option("--hoppe", type=click.Path(path_type=Path), help="Read a recording from a Hoppe et al. 2018 data set folder instead of a track CSV.")
+@click.option("--participant", type=int, help="Participant number in the Hoppe data set (with --hoppe).")
+@click.option("--start", type=float, default=0.0, show_default=True, help="Recording time (s) to start from (with --hoppe).")
+@click.option("--duration", type=float, help="Seconds to export (with --hoppe; default: to the end).")
+@click.option("-o", "--output", type=click.Path(path_type=Path, dir_okay=False), help=f"Output file; format from its extension ({known()}).")
+@click.option("--format", "formats", help="Comma-separated formats to write beside -o, e.g. glb,gltf,csv.")
+@click.option("--fps", type=float, default=60.0, show_default=True, help="Animation frames per second.")
+@click.option("--focus-distance", type=float, default=1.5, show_default=True, help="Metres to the point both eyes converge on.")
+@click.option("--no-filter", is_flag=True, help="Follow the track exactly (no removal of tracker spikes and fixation jitter).")
+@click.option("--rig", "rig_name", default="reference", show_default=True, help="Rig to animate (see `gazeexport rigs`).")
+@click.option("--force", is_flag=True, help="Replace output files that exist.")
+def export(track_csv, hoppe, participant, start, duration, output, formats, fps, focus_distance, no_filter, rig_name, force) -> None:
+    """Turn a gaze track (CSV time,x,y,pupil_mm,blink) or a Hoppe recording into animation files."""
+    if (track_csv is None) == (hoppe is None):
+        raise InputError("give either a track CSV or --hoppe DIR --participant N")
+    if hoppe is not None:
+        if participant is None:
+            raise InputError("--hoppe needs --participant N")
+        if duration is not None and duration <= 0:
+            raise InputError(f"--duration must be positive, not {duration:g}")
+        default_name = f"p{participant:02d}.glb"
+    else:
+        default_name = f"{track_csv.stem}.glb"
+    paths = output_paths(output or Path(default_name), formats.split(",") if formats else None)
+    check_writable(list(paths.values()), force)
+    rig = rigs.load_rig(rig_name)
+    if hoppe is not None:
+        track, report = read_participant(hoppe, participant, start, duration)
+        for line in report.lines():
+            click.echo(f"participant {participant}: {line}")
+    else:
+        track = read_track_csv(track_csv)
+    curves = None if set(paths) <= TRACK_ONLY else animate(track, rig, fps, focus_distance, smooth=not no_filter)
+    contents = {}
+    for fmt, path in paths.items():
+        contents.update(WRITERS[fmt](path, track, curves, rig))
+    for path in write_files(contents, force):
+        click.echo(f"wrote {path}")
+
+
+@cli.command()
+@click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path))
+def validate(files) -> int:
+    """Check files with the format's reference validator and our own checks; exit 1 on errors."""
+    reports = [validate_file(path) for path in files]
+    for report in reports:
+        click.echo(report.text())
+    return 0 if all(report.ok for report in reports) else 1
+
+
+@cli.command(name="rigs")
+def list_rigs() -> None:
+    """List the built-in rigs and the channels they animate."""
+    for name in rigs.BUILT_IN:
+        rig = rigs.load_rig(name)
+        click.echo(f"{name}: joints {', '.join(j.name for j in rig.joints)}")
+        for mesh in rig.meshes:
+            click.echo(f"  mesh {mesh.name}: {len(mesh.primitives)} primitives, morph targets: {', '.join(mesh.target_names) or 'none'}")
+        click.echo(f"  pupil {rig.pupil_range_mm[0]:g}-{rig.pupil_range_mm[1]:g} mm; lids follow up to {rig.look_pitch_deg:g} deg of pitch")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: runs the CLI, turns bad input into one line on stderr and exit status 2."""
+    try:
+        result = cli.main(args=argv, prog_name="gazeexport", standalone_mode=False)
+    except (InputError, click.ClickException) as error:
+        message = error.format_message() if isinstance(error, click.ClickException) else str(error)
+        click.echo(f"gazeexport: error: {message}", err=True)
+        return 2
+    except click.exceptions.Abort:
+        return 1
+    return result if isinstance(result, int) else 0
+
+
+def run() -> None:
+    """Console-script entry point."""
+    sys.exit(main())

@@ -1,0 +1,127 @@
+"""The command line: outputs, and bad input as one line on stderr, exit status 2, no files left."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import synthetic_track
+from gazeexport.cli import main
+from gazeexport.track import track_csv_bytes
+
+
+@pytest.fixture
+def track_csv(tmp_path: Path) -> Path:
+    path = tmp_path / "track.csv"
+    path.write_bytes(track_csv_bytes(synthetic_track()))
+    return path
+
+
+def run(capsys, *args: str) -> tuple[int, str, str]:
+    status = main(list(args))
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+def files_in(folder: Path) -> set[str]:
+    return {p.name for p in folder.iterdir()}
+
+
+def test_export_writes_each_format(tmp_path, track_csv, capsys):
+    status, out, _ = run(capsys, "export", str(track_csv), "-o", str(tmp_path / "gaze.glb"), "--format", "glb,gltf,csv")
+    assert status == 0
+    assert files_in(tmp_path) == {"track.csv", "gaze.glb", "gaze.gltf", "gaze.bin", "gaze.csv"}
+    assert (tmp_path / "gaze.csv").read_bytes() == track_csv.read_bytes()
+    assert f"wrote {tmp_path / 'gaze.glb'}" in out
+
+
+def test_export_is_byte_identical_across_runs(tmp_path, track_csv, capsys):
+    for folder in ("a", "b"):
+        (tmp_path / folder).mkdir()
+        assert run(capsys, "export", str(track_csv), "-o", str(tmp_path / folder / "gaze.glb"))[0] == 0
+    assert (tmp_path / "a" / "gaze.glb").read_bytes() == (tmp_path / "b" / "gaze.glb").read_bytes()
+
+
+def test_existing_output_needs_force(tmp_path, track_csv, capsys):
+    out = tmp_path / "gaze.glb"
+    out.write_bytes(b"keep me")
+    status, _, err = run(capsys, "export", str(track_csv), "-o", str(out))
+    assert status == 2 and "exists; pass --force" in err and out.read_bytes() == b"keep me"
+    assert run(capsys, "export", str(track_csv), "-o", str(out), "--force")[0] == 0
+    assert out.read_bytes()[:4] == b"glTF"
+
+
+@pytest.mark.parametrize(
+    "content, expected",
+    [
+        ("time,x,y,blink\n0,0.5,0.5,0\n", "lacks column(s) pupil_mm"),
+        ("time,x,y,pupil_mm,blink\n0,0.5,nan,3,0\n1,0.5,0.5,3,0\n", "non-finite"),
+        ("time,x,y,pupil_mm,blink\n1,0.5,0.5,3,0\n0,0.5,0.5,3,0\n", "increase strictly"),
+        ("time,x,y,pupil_mm,blink\n0,-0.2,0.5,3,0\n1,0.5,0.5,3,0\n", "allowed is 0 to 1"),
+        ("", "is empty"),
+    ],
+)
+def test_bad_track_is_one_line_and_writes_nothing(tmp_path, capsys, content, expected):
+    bad = tmp_path / "bad.csv"
+    bad.write_text(content)
+    status, out, err = run(capsys, "export", str(bad), "-o", str(tmp_path / "gaze.glb"), "--format", "glb,gltf")
+    assert status == 2
+    assert expected in err and err.count("\n") == 1 and err.startswith("gazeexport: error: ")
+    assert files_in(tmp_path) == {"bad.csv"}
+
+
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["-o", "{tmp}/gaze.fbx"], "unknown output extension '.fbx'"),
+        (["-o", "{tmp}/gaze.glb", "--format", "glb,obj"], "unknown format 'obj'"),
+        (["-o", "{tmp}/missing/gaze.glb"], "does not exist"),
+        (["-o", "{tmp}/gaze.glb", "--fps", "0"], "fps must be positive"),
+        (["-o", "{tmp}/gaze.glb", "--rig", "dragon"], "unknown rig 'dragon'"),
+        (["-o", "{tmp}/gaze.glb", "--bogus"], "No such option"),
+    ],
+)
+def test_bad_options(tmp_path, track_csv, capsys, args, expected):
+    before = files_in(tmp_path)
+    status, _, err = run(capsys, "export", str(track_csv), *[a.format(tmp=tmp_path) for a in args])
+    assert status == 2 and expected in err and err.count("\n") == 1
+    assert files_in(tmp_path) == before
+
+
+def test_unwritable_folder(track_csv, capsys):
+    status, _, err = run(capsys, "export", str(track_csv), "-o", "/proc/gaze.glb")  # not writable, even for root
+    assert status == 2 and "cannot write /proc/gaze.glb" in err and err.count("\n") == 1
+
+
+def test_failed_write_leaves_no_partial_file(tmp_path, track_csv, capsys, monkeypatch):
+    import gazeexport.atomic as atomic
+
+    def broken_replace(source, target):
+        raise OSError(28, "No space left on device", str(target))
+
+    monkeypatch.setattr(atomic.os, "replace", broken_replace)
+    status, _, err = run(capsys, "export", str(track_csv), "-o", str(tmp_path / "gaze.glb"), "--format", "glb,gltf")
+    assert status == 2 and "No space left on device" in err
+    assert files_in(tmp_path) == {"track.csv"}
+
+
+def test_hoppe_folder_errors(tmp_path, capsys):
+    out = str(tmp_path / "p.glb")
+    assert "not a Hoppe data set folder" in run(capsys, "export", "--hoppe", str(tmp_path), "--participant", "1", "-o", out)[2]
+    (tmp_path / "data" / "Participant03").mkdir(parents=True)
+    (tmp_path / "data" / "Participant03" / "events.csv").write_text("event strings\nBlink\n")
+    status, _, err = run(capsys, "export", "--hoppe", str(tmp_path), "--participant", "7", "-o", out)
+    assert status == 2 and "participant 7 is not in" in err
+    status, _, err = run(capsys, "export", "--hoppe", str(tmp_path), "--participant", "3", "-o", out)
+    assert status == 2 and "incomplete in this copy: gaze_positions.csv, pupil_diameter.csv missing" in err
+    assert "--participant" in run(capsys, "export", "--hoppe", str(tmp_path), "-o", out)[2]
+    assert not (tmp_path / "p.glb").exists()
+
+
+def test_console_script_and_module_entry_points(tmp_path, track_csv):
+    for command in ([sys.executable, "-m", "gazeexport"], [str(Path(sys.executable).with_name("gazeexport"))]):
+        result = subprocess.run([*command, "export", str(track_csv), "-o", str(tmp_path / "x.fbx")], capture_output=True, text=True)
+        assert result.returncode == 2 and result.stderr.startswith("gazeexport: error: unknown output extension")
+    result = subprocess.run([sys.executable, "-m", "gazeexport", "rigs"], capture_output=True, text=True)
+    assert result.returncode == 0 and "eyeBlinkLeft" in result.stdout
