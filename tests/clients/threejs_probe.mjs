@@ -1,0 +1,190 @@
+// three.js client probe: loads a glTF file in headless Chromium with three.js's
+// GLTFLoader and reports what a real client sees at the given animation times.
+//
+// Usage: node tests/clients/threejs_probe.mjs FILE.glb|FILE.gltf TIMES_JSON [--screenshot OUT.png]
+//        TIMES_JSON is a JSON array of seconds, e.g. '[0.5,1.0,2.25]'.
+//
+// Prints one JSON object on stdout:
+//   {"client": "three.js r<REVISION> in Chromium <version>",
+//    "samples": [{"time": t, "pupils": {"left": [x,y,z], "right": [x,y,z]},
+//                 "weights": {targetName: weight, ...}}, ...]}
+// pupils: mean of the deformed (morphed and skinned) world positions of the vertices
+//   of the meshes whose material is named "Pupil", split by the sign of the vertex's
+//   rest-pose x (x > 0 is "left"); null for a side without such vertices.
+//   Metres, glTF axes: +Y up, +Z forward (the character's front), +X the character's left.
+// weights: morphTargetInfluences by target name (glTF mesh.extras.targetNames), once
+//   per name over all meshes.
+// The first animation clip is played once and held at its ends (glTF's clamping);
+// a time past the clip's end samples its last frame.
+// --screenshot: also renders the first time from the front (+Z, looking toward -Z)
+//   into an 800x800 PNG; if WebGL is unavailable that is said on stderr, JSON still printed.
+// Errors (bad arguments, load failure, page errors, 60 s timeout) go to stderr, exit code 1.
+
+import http from 'node:http';
+import { readFile, writeFile } from 'node:fs/promises';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const TIMEOUT_MS = 60_000;
+const THREE_DIR = fileURLToPath(new URL('../../node_modules/three/', import.meta.url));
+const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic',
+  '--no-first-run', '--disable-background-networking', '--disable-component-update',
+  '--disable-sync', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'];
+const PAGE = `<!doctype html><meta charset="utf-8"><link rel="icon" href="data:,"><title>three.js probe</title>
+<script type="importmap">{"imports": {
+  "three": "/node_modules/three/build/three.module.js",
+  "three/addons/": "/node_modules/three/examples/jsm/"}}</script>`;
+const TYPES = { '.js': 'text/javascript', '.glb': 'model/gltf-binary', '.gltf': 'model/gltf+json',
+  '.bin': 'application/octet-stream', '.png': 'image/png', '.jpg': 'image/jpeg',
+  '.jpeg': 'image/jpeg', '.webp': 'image/webp', '.ktx2': 'image/ktx2' };
+
+function parseArgs(argv) {
+  const args = [...argv];
+  let screenshot = null;
+  const i = args.indexOf('--screenshot');
+  if (i >= 0) [, screenshot] = args.splice(i, 2);
+  const [file, timesJson] = args;
+  const times = timesJson === undefined ? null : JSON.parse(timesJson);
+  if (args.length !== 2 || (i >= 0 && !screenshot) || !Array.isArray(times) ||
+      !times.every(Number.isFinite)) {
+    throw new Error('usage: threejs_probe.mjs FILE.glb|FILE.gltf TIMES_JSON [--screenshot OUT.png]');
+  }
+  return { file: path.resolve(file), times, screenshot };
+}
+
+// Serves "/" (the page), /node_modules/three/* and /model/* (the folder holding the file).
+function startServer(modelDir) {
+  const roots = { '/node_modules/three/': THREE_DIR, '/model/': modelDir };
+  const server = http.createServer(async (req, res) => {
+    try {
+      const url = decodeURIComponent(new URL(req.url, 'http://x').pathname);
+      if (url === '/') return res.writeHead(200, { 'content-type': 'text/html' }).end(PAGE);
+      const prefix = Object.keys(roots).find((p) => url.startsWith(p));
+      const file = prefix && path.join(roots[prefix], url.slice(prefix.length));
+      if (!file || !file.startsWith(roots[prefix])) throw new Error('outside the served folders');
+      const body = await readFile(file);
+      res.writeHead(200, { 'content-type': TYPES[path.extname(file)] ?? 'application/octet-stream' });
+      res.end(body);
+    } catch {
+      res.writeHead(404).end();
+    }
+  });
+  return new Promise((resolve) => server.listen(0, '127.0.0.1', () => resolve(server)));
+}
+
+// Runs inside the page.
+async function probeInPage({ url, times, screenshot }) {
+  const THREE = await import('three');
+  const { GLTFLoader } = await import('three/addons/loaders/GLTFLoader.js');
+  const gltf = await new GLTFLoader().loadAsync(url);
+  const scene = gltf.scene;
+  const mixer = new THREE.AnimationMixer(scene);
+  const action = gltf.animations.length ? mixer.clipAction(gltf.animations[0]) : null;
+  if (action) {
+    action.setLoop(THREE.LoopOnce).play();
+    action.clampWhenFinished = true;
+  }
+  const meshes = [];
+  scene.traverse((o) => o.isMesh && meshes.push(o));
+
+  function sample(time) {
+    action?.reset(); // un-pauses an action clamped at its end by an earlier sample
+    mixer.setTime(time);
+    scene.updateMatrixWorld(true);
+    const sums = { left: [0, 0, 0, 0], right: [0, 0, 0, 0] }; // x, y, z, count
+    const v = new THREE.Vector3();
+    for (const mesh of meshes.filter((m) => m.material.name === 'Pupil')) {
+      const rest = mesh.geometry.attributes.position;
+      for (let i = 0; i < rest.count; i++) {
+        mesh.getVertexPosition(i, v).applyMatrix4(mesh.matrixWorld);
+        const s = sums[rest.getX(i) > 0 ? 'left' : 'right'];
+        s[0] += v.x; s[1] += v.y; s[2] += v.z; s[3] += 1;
+      }
+    }
+    const pupils = Object.fromEntries(Object.entries(sums).map(([side, [x, y, z, n]]) =>
+      [side, n ? [x / n, y / n, z / n] : null]));
+    const weights = {};
+    for (const mesh of meshes) {
+      for (const [name, i] of Object.entries(mesh.morphTargetDictionary ?? {})) {
+        weights[name] ??= mesh.morphTargetInfluences[i];
+      }
+    }
+    return { time, pupils, weights };
+  }
+
+  function render() {
+    const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    renderer.setSize(800, 800);
+    const stage = new THREE.Scene(); // gltf.scene is a Group, which has no background
+    stage.background = new THREE.Color(0x9a9a9a);
+    stage.add(scene, new THREE.HemisphereLight(0xffffff, 0x444444, 2));
+    const sun = new THREE.DirectionalLight(0xffffff, 2.5);
+    sun.position.set(1, 2, 3); // direction only; it shines toward the origin
+    stage.add(sun);
+    const box = new THREE.Box3().setFromObject(scene, true);
+    const center = box.getCenter(new THREE.Vector3());
+    const size = box.getSize(new THREE.Vector3());
+    const camera = new THREE.PerspectiveCamera(30, 1, size.length() / 100, size.length() * 10);
+    const fit = (0.6 * Math.max(size.x, size.y)) / Math.tan(THREE.MathUtils.degToRad(15));
+    camera.position.set(center.x, center.y, box.max.z + fit);
+    camera.lookAt(center);
+    renderer.render(stage, camera);
+    const png = renderer.domElement.toDataURL('image/png');
+    renderer.dispose();
+    return png.slice(png.indexOf(',') + 1);
+  }
+
+  const samples = times.map(sample);
+  let png = null;
+  let webglError = null;
+  if (screenshot) {
+    sample(times[0]);
+    try { png = render(); } catch (e) { webglError = String(e?.message ?? e); }
+  }
+  return { revision: THREE.REVISION, samples, png, webglError };
+}
+
+async function probe({ file, times, screenshot }, state) {
+  // Promises, so that the cleanup after a timeout also gets what is still starting.
+  state.server = startServer(path.dirname(file) + path.sep);
+  state.browser = chromium.launch({ executablePath: '/usr/bin/chromium', args: CHROMIUM_ARGS });
+  const [server, browser] = await Promise.all([state.server, state.browser]);
+  const page = await browser.newPage();
+  page.on('pageerror', (e) => state.fail(new Error(`page error: ${e.message}`)));
+  page.on('console', (m) => ['error', 'warning'].includes(m.type()) &&
+    console.error(`page console.${m.type()}: ${m.text()}`));
+  const base = `http://127.0.0.1:${server.address().port}`;
+  await page.goto(`${base}/`);
+  const result = await page.evaluate(probeInPage, {
+    url: `${base}/model/${encodeURIComponent(path.basename(file))}`,
+    times, screenshot: Boolean(screenshot) });
+  if (result.png) await writeFile(screenshot, Buffer.from(result.png, 'base64'));
+  if (result.webglError) console.error(`no screenshot, WebGL unavailable: ${result.webglError}`);
+  const client = `three.js r${result.revision} in Chromium ${browser.version()}`;
+  process.stdout.write(JSON.stringify({ client, samples: result.samples }) + '\n');
+}
+
+async function main() {
+  const args = parseArgs(process.argv.slice(2));
+  const state = {};
+  let timer;
+  const failure = new Promise((_, reject) => {
+    state.fail = reject;
+    timer = setTimeout(() => reject(new Error(`timed out after ${TIMEOUT_MS / 1000} s`)), TIMEOUT_MS);
+  });
+  try {
+    await Promise.race([probe(args, state), failure]);
+  } finally {
+    clearTimeout(timer);
+    await (await state.browser?.catch(() => null))?.close();
+    const server = await state.server;
+    server?.close();
+    server?.closeAllConnections();
+  }
+}
+
+main().catch((e) => {
+  console.error(`threejs_probe: ${e.message}`);
+  process.exitCode = 1;
+});
