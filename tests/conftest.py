@@ -44,3 +44,17 @@ def synthetic_track(duration_s: float = 4.0, rate: float = 60.0, seed: int = 0) 
     pupil = 4.0 + 1.5 * np.sin(2 * np.pi * time / duration_s)
     blink = (((time > 1.0) & (time < 1.15)) | ((time > 2.6) & (time < 2.85))).astype(int)
     return GazeTrack(time, x, y, pupil, blink)
+
+
+def write_synthetic(folder: Path, name: str = "gaze", formats=("glb", "gltf")):
+    """Animate synthetic_track() on the reference head and write it with our writers; (rig, curves)."""
+    from gazeexport.animate import animate
+    from gazeexport.atomic import write_files
+    from gazeexport.writers import WRITERS
+    from rigs import load_rig
+
+    rig, track = load_rig("reference"), synthetic_track()
+    curves = animate(track, rig)
+    for fmt in formats:
+        write_files(WRITERS[fmt](folder / f"{name}.{fmt}", track, curves, rig))
+    return rig, curves

@@ -6,22 +6,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import synthetic_track
-from gazeexport.animate import animate
+from conftest import write_synthetic
 from gazeexport.validate.gltf_checks import load, read_accessor
-from gazeexport.writers.gltf import glb_bytes, gltf_files
-from rigs import load_rig
 
 
 @pytest.fixture(scope="module")
 def written(tmp_path_factory):
-    rig = load_rig("reference")
-    curves = animate(synthetic_track(), rig)
     folder = tmp_path_factory.mktemp("gltf")
-    (folder / "gaze.glb").write_bytes(glb_bytes(curves, rig))
-    document, blob = gltf_files(curves, rig, "gaze.bin")
-    (folder / "gaze.gltf").write_bytes(document)
-    (folder / "gaze.bin").write_bytes(blob)
+    rig, curves = write_synthetic(folder)
     return rig, curves, folder
 
 

@@ -5,13 +5,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import require, synthetic_track
-from gazeexport.animate import animate
+from conftest import require, write_synthetic
 from gazeexport.cli import main
 from gazeexport.validate import validate_file
 from gazeexport.validate.khronos import unavailable_reason
-from gazeexport.writers.gltf import build_gltf, glb_bytes, gltf_files
-from rigs import load_rig
+from gazeexport.writers.gltf import build_gltf
 
 KHRONOS = "Khronos glTF-Validator"
 
@@ -23,13 +21,8 @@ def require_khronos():
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
-    rig = load_rig("reference")
-    curves = animate(synthetic_track(), rig)
     folder = tmp_path_factory.mktemp("validate")
-    (folder / "gaze.glb").write_bytes(glb_bytes(curves, rig))
-    document, blob = gltf_files(curves, rig, "gaze.bin")
-    (folder / "gaze.gltf").write_bytes(document)
-    (folder / "gaze.bin").write_bytes(blob)
+    rig, curves = write_synthetic(folder)
     gltf, blob = build_gltf(curves, rig)  # the same file with one bad quaternion key
     quaternion_view = gltf.bufferViews[gltf.accessors[gltf.animations[0].samplers[0].output].bufferView]
     broken = bytearray(blob)
