@@ -16,7 +16,7 @@ from .errors import InputError
 from .hoppe import read_participant
 from .track import read_track_csv
 from .validate import validate_file
-from .writers import TRACK_ONLY, WRITERS, known, output_paths
+from .writers import ANIM_ONLY, TRACK_ONLY, WRITERS, known, output_paths
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -37,8 +37,9 @@ def cli() -> None:
 @click.option("--focus-distance", type=float, default=1.5, show_default=True, help="Metres to the point both eyes converge on.")
 @click.option("--no-filter", is_flag=True, help="Follow the track exactly (no removal of tracker spikes and fixation jitter).")
 @click.option("--rig", "rig_name", default="reference", show_default=True, help="Rig to animate (see `gazeexport rigs`).")
+@click.option("--anim-only", is_flag=True, help="USD: write only the SkelAnimation layer, for a character with the rig's prim paths to sublayer or reference.")
 @click.option("--force", is_flag=True, help="Replace output files that exist.")
-def export(track_csv, hoppe, participant, start, duration, output, formats, fps, focus_distance, no_filter, rig_name, force) -> None:
+def export(track_csv, hoppe, participant, start, duration, output, formats, fps, focus_distance, no_filter, rig_name, anim_only, force) -> None:
     """Turn a gaze track (CSV time,x,y,pupil_mm,blink) or a Hoppe recording into animation files."""
     if (track_csv is None) == (hoppe is None):
         raise InputError("give either a track CSV or --hoppe DIR --participant N")
@@ -51,6 +52,8 @@ def export(track_csv, hoppe, participant, start, duration, output, formats, fps,
     else:
         default_name = f"{track_csv.stem}.glb"
     paths = output_paths(output or Path(default_name), formats.split(",") if formats else None)
+    if anim_only and not set(paths) <= ANIM_ONLY:
+        raise InputError(f"--anim-only writes USD layers only (.usda, .usdc, .usdz), not .{min(set(paths) - ANIM_ONLY)}")
     check_writable(list(paths.values()), force)
     rig = rigs.load_rig(rig_name)
     if hoppe is not None:
@@ -62,7 +65,7 @@ def export(track_csv, hoppe, participant, start, duration, output, formats, fps,
     curves = None if set(paths) <= TRACK_ONLY else animate(track, rig, fps, focus_distance, smooth=not no_filter)
     contents = {}
     for fmt, path in paths.items():
-        contents.update(WRITERS[fmt](path, track, curves, rig))
+        contents.update(WRITERS[fmt](path, track, curves, rig, anim_only))
     for path in write_files(contents, force):
         click.echo(f"wrote {path}")
 

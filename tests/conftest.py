@@ -56,5 +56,5 @@ def write_synthetic(folder: Path, name: str = "gaze", formats=("glb", "gltf")):
     rig, track = load_rig("reference"), synthetic_track()
     curves = animate(track, rig)
     for fmt in formats:
-        write_files(WRITERS[fmt](folder / f"{name}.{fmt}", track, curves, rig))
+        write_files(WRITERS[fmt](folder / f"{name}.{fmt}", track, curves, rig, False))
     return rig, curves

@@ -1,4 +1,4 @@
-"""Real clients play our glTF files: Blender 4.5's importer and three.js in headless Chromium.
+"""Real clients play our files: Blender 4.5's glTF and USD importers, three.js in headless Chromium.
 
 Each probe (tests/clients/) imports a file, evaluates the animation at given times and
 reports the deformed pupil centroids and morph target weights. At every probed frame the
@@ -54,10 +54,14 @@ def probe(client: str, path: Path, times: list[float]) -> list[dict]:
     return json.loads(result.stdout)["samples"]
 
 
+FORMATS = ("glb", "gltf", "usda", "usdc", "usdz")
+CLIENT_FORMATS = [("blender", fmt) for fmt in FORMATS] + [("threejs", "glb"), ("threejs", "gltf")]
+
+
 def export(folder: Path, name: str, *source: str) -> dict[str, Path]:
-    """Export with the CLI (no filter) to name.glb and name.gltf in folder."""
-    assert main(["export", *source, "-o", str(folder / name), "--format", "glb,gltf", "--no-filter"]) == 0
-    return {fmt: folder / f"{name}.{fmt}" for fmt in ("glb", "gltf")}
+    """Export with the CLI (no filter) to every format, name.<fmt> in folder."""
+    assert main(["export", *source, "-o", str(folder / name), "--format", ",".join(FORMATS), "--no-filter"]) == 0
+    return {fmt: folder / f"{name}.{fmt}" for fmt in FORMATS}
 
 
 def probe_frames(curves) -> list[int]:
@@ -101,15 +105,29 @@ def hoppe_files(tmp_path_factory, hoppe_root):
     return track, export(tmp_path_factory.mktemp("hoppe"), "p12", *source)
 
 
-@pytest.mark.parametrize("client", ["blender", "threejs"])
-@pytest.mark.parametrize("fmt", ["glb", "gltf"])
+@pytest.mark.parametrize("client, fmt", CLIENT_FORMATS)
 def test_client_plays_synthetic_track(client, fmt, synthetic_files):
     track, files = synthetic_files
     check_client(client, files[fmt], track)
 
 
-@pytest.mark.parametrize("client", ["blender", "threejs"])
-@pytest.mark.parametrize("fmt", ["glb", "gltf"])
+@pytest.mark.parametrize("client, fmt", CLIENT_FORMATS)
 def test_client_plays_recorded_participant(client, fmt, hoppe_files):
     track, files = hoppe_files
     check_client(client, files[fmt], track)
+
+
+@pytest.mark.parametrize("usd", ["usda", "usdc", "usdz"])
+def test_gltf_and_usd_agree_frame_by_frame_in_blender(usd, synthetic_files):
+    """The same Curves read back through Blender's glTF and USD importers: every frame."""
+    track, files = synthetic_files
+    times = [k / 60 for k in range(len(track))]
+    centres = {side: load_rig("reference").joint_position(joint) for side, joint in (("left", "LeftEye"), ("right", "RightEye"))}
+    for frame, (a, b) in enumerate(zip(probe("blender", files["glb"], times), probe("blender", files[usd], times))):
+        for side, centre in centres.items():
+            da, db = (np.array(s["pupils"][side]) - centre for s in (a, b))
+            angle = np.degrees(np.arccos(np.clip(da @ db / np.linalg.norm(da) / np.linalg.norm(db), -1, 1)))
+            assert angle < 0.01, f"{side} eye: glTF and {usd} differ by {angle:.4f} deg at frame {frame}"
+        assert a["weights"].keys() == b["weights"].keys()
+        for name, value in a["weights"].items():
+            assert b["weights"][name] == pytest.approx(value, abs=1e-4), f"{name} at frame {frame}"

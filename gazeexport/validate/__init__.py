@@ -5,10 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import InputError
-from . import gltf_checks, khronos
+from . import gltf_checks, khronos, usd_checks
 from .report import FileReport
 
-CHECKS = {".glb": (khronos.check, gltf_checks.check), ".gltf": (khronos.check, gltf_checks.check)}
+GLTF = (khronos.check, gltf_checks.check)
+CHECKS = {".glb": GLTF, ".gltf": GLTF, **{f".{ext}": (usd_checks.check,) for ext in ("usd", "usda", "usdc", "usdz")}}
 
 
 def validate_file(path: Path) -> FileReport:

@@ -1,6 +1,7 @@
 """Output formats by file extension: each turns (track, curves, rig) into named file contents.
 
-Writers never recompute animation: glTF reads Curves + Rig; CSV writes the GazeTrack.
+Writers never recompute animation: glTF and USD read Curves + Rig; CSV writes the GazeTrack.
+``anim_only`` (USD only): write just the animation layer (gazeexport.writers.usd).
 """
 
 from __future__ import annotations
@@ -13,27 +14,34 @@ from ..errors import InputError
 from ..rig import Rig
 from ..track import GazeTrack, track_csv_bytes
 from .gltf import glb_bytes, gltf_files
+from .usd import usd_bytes
 
-Writer = Callable[[Path, GazeTrack, Curves, Rig], dict[Path, bytes]]
+Writer = Callable[[Path, GazeTrack, Curves, Rig, bool], dict[Path, bytes]]
 
 
-def _glb(path, track, curves, rig):
+def _glb(path, track, curves, rig, anim_only=False):
     return {path: glb_bytes(curves, rig, name=path.stem)}
 
 
-def _gltf(path, track, curves, rig):
+def _gltf(path, track, curves, rig, anim_only=False):
     bin_path = path.with_suffix(".bin")
     document, blob = gltf_files(curves, rig, bin_path.name, name=path.stem)
     return {bin_path: blob, path: document}
 
 
-def _csv(path, track, curves, rig):
+def _usd(path, track, curves, rig, anim_only=False):
+    return {path: usd_bytes(path, curves, rig, anim_only)}
+
+
+def _csv(path, track, curves, rig, anim_only=False):
     return {path: track_csv_bytes(track)}
 
 
-WRITERS: dict[str, Writer] = {"glb": _glb, "gltf": _gltf, "csv": _csv}
+WRITERS: dict[str, Writer] = {"glb": _glb, "gltf": _gltf, "usda": _usd, "usdc": _usd, "usdz": _usd, "csv": _csv}
 TRACK_ONLY = {"csv"}
 """Formats that need only the track (no animation is computed for them)."""
+ANIM_ONLY = {"usda", "usdc", "usdz"}
+"""Formats that can hold an animation-only layer."""
 
 
 def output_paths(output: Path, formats: list[str] | None) -> dict[str, Path]:

@@ -1,0 +1,88 @@
+"""USD checks: OpenUSD's validators (``pxr.UsdValidation``, what ``usdchecker`` runs), the
+``usdchecker`` binary where one is on the PATH, and our own checks of the gaze animation.
+
+Ours: stage metadata an engine needs (defaultPrim, upAxis Y, metersPerUnit 1,
+timeCodesPerSecond = framesPerSecond, start/end time codes), a Skeleton whose
+``skel:animationSource`` is a SkelAnimation with rotation or blend-shape time samples, and
+``skel:blendShapes`` / ``skel:blendShapeTargets`` of equal length on every bound mesh.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+from pxr import Tf, Usd, UsdGeom, UsdSkel, UsdValidation
+
+from .report import FileReport
+
+SOURCE = "gazeexport USD checks"
+_SEVERITY = {UsdValidation.ValidationErrorType.Error: "error", UsdValidation.ValidationErrorType.Warn: "warning"}
+
+
+def check(path: Path, report: FileReport) -> None:
+    """Add the findings of all USD checkers for one .usda/.usdc/.usdz file."""
+    try:
+        stage = Usd.Stage.Open(str(path))
+    except Tf.ErrorException as error:
+        first = str(error).strip().splitlines()[0]  # "Error in '...' at line N in file F : 'reason'"
+        report.add("error", SOURCE, f"OpenUSD cannot open the file: {first.split(' : ', 1)[-1].strip(chr(39))}")
+        return
+    _openusd_validators(stage, report)
+    _usdchecker(path, report)
+    _our_checks(stage, report)
+
+
+def _openusd_validators(stage: Usd.Stage, report: FileReport) -> None:
+    validators = UsdValidation.ValidationRegistry().GetOrLoadAllValidators()
+    source = "OpenUSD validators"
+    errors = UsdValidation.ValidationContext(validators).Validate(stage)
+    findings = [e for e in errors if not e.HasNoError()]
+    report.checkers.append(f"{source} ({len(validators)} validators): {len(findings)} findings")
+    for error in findings:
+        report.add(_SEVERITY.get(error.GetType(), "info"), source, f"{error.GetName()}: {error.GetMessage()}")
+
+
+def _usdchecker(path: Path, report: FileReport) -> None:
+    usdchecker = shutil.which("usdchecker")
+    if usdchecker is None:
+        return
+    result = subprocess.run([usdchecker, str(path)], capture_output=True, text=True, timeout=600)
+    report.checkers.append(f"usdchecker: exit status {result.returncode}")
+    if result.returncode != 0:
+        report.add("error", "usdchecker", " ".join((result.stdout + result.stderr).split())[-500:])
+
+
+def _our_checks(stage: Usd.Stage, report: FileReport) -> None:
+    add = lambda severity, message: report.add(severity, SOURCE, message)  # noqa: E731
+    if not stage.GetDefaultPrim():
+        add("error", "no defaultPrim: a reference to the file composes nothing")
+    if UsdGeom.GetStageUpAxis(stage) != UsdGeom.Tokens.y or UsdGeom.GetStageMetersPerUnit(stage) != 1.0:
+        add("warning", "the stage is not Y-up in metres (gazeexport writes upAxis Y, metersPerUnit 1)")
+    if stage.GetTimeCodesPerSecond() != stage.GetFramesPerSecond():
+        add("warning", "timeCodesPerSecond differs from framesPerSecond")
+    if not (stage.HasAuthoredMetadata("startTimeCode") and stage.HasAuthoredMetadata("endTimeCode")):
+        add("warning", "start and end time codes are not set")
+    animations = []
+    for prim in stage.TraverseAll():  # overs too: an animation-only layer binds through one
+        if prim.HasAPI(UsdSkel.BindingAPI):
+            binding = UsdSkel.BindingAPI(prim)
+            animations += [stage.GetPrimAtPath(target) for target in binding.GetAnimationSourceRel().GetTargets()]
+            shapes = binding.GetBlendShapesAttr().Get() or []
+            targets = binding.GetBlendShapeTargetsRel().GetTargets()
+            if len(shapes) != len(targets):
+                add("error", f"{prim.GetPath()}: {len(shapes)} skel:blendShapes but {len(targets)} skel:blendShapeTargets")
+    animated = []
+    for prim in animations:
+        animation = UsdSkel.Animation(prim)
+        if not animation:
+            add("error", f"skel:animationSource {prim.GetPath()} is not a SkelAnimation")
+            continue
+        rotations = animation.GetRotationsAttr().GetNumTimeSamples()
+        weights = animation.GetBlendShapeWeightsAttr().GetNumTimeSamples()
+        animated.append(f"{prim.GetPath()}: {rotations} rotation samples of {list(animation.GetJointsAttr().Get() or [])}, "
+                        f"{weights} blend-shape weight samples of {len(animation.GetBlendShapesAttr().Get() or [])} shapes")
+    if not animated:
+        add("error", "no prim binds a SkelAnimation (skel:animationSource)")
+    report.checkers.append(f"{SOURCE}: {'; '.join(animated) or 'no animation'}")

@@ -1,0 +1,165 @@
+"""USD writer: Curves + Rig -> .usda / .usdc / .usdz with UsdSkel animation.
+
+Stage: defaultPrim ``/Character`` (SkelRoot), upAxis Y, metersPerUnit 1,
+timeCodesPerSecond = framesPerSecond = fps, time code k = frame k (start 0, end N-1).
+- ``/Character/Skeleton`` (Skeleton): the rig's joints as paths (``Head``, ``Head/LeftEye`` ...),
+  bind transforms (rig space) and rest transforms (parent space); ``skel:animationSource``
+  points at ``/Character/Gaze``.
+- ``/Character/Gaze`` (SkelAnimation): the animated joints, their rotations as time samples
+  (translations and scales at rest), ``blendShapes`` and ``blendShapeWeights`` time samples.
+- one Mesh per rig primitive (``/Character/<Mesh>_<Material>``), bound with SkelBindingAPI:
+  joint indices and weights (rigid), ``skel:blendShapes`` and ``skel:blendShapeTargets``
+  naming its ``BlendShape`` children (``offsets`` per point); a UsdPreviewSurface material
+  from ``/Character/Looks``.
+The anim-only layer holds just ``/Character/Gaze`` and an ``over`` of the Skeleton that binds
+it, for a character with the same paths to sublayer or reference.
+Time samples go straight into the layer (``Sdf.Layer.SetTimeSample``, one array per frame and
+attribute) inside one ``Sdf.ChangeBlock``, so USD sends no change notices per sample.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
+
+from ..curves import Curves
+from ..errors import InputError
+from ..rig import Rig, transform_matrix
+
+ROOT = Sdf.Path("/Character")
+SKELETON = ROOT.AppendChild("Skeleton")
+ANIMATION = ROOT.AppendChild("Gaze")
+LOOKS = ROOT.AppendChild("Looks")
+
+
+def joint_paths(rig: Rig) -> list[str]:
+    """UsdSkel joint tokens: each joint's path from the root joint, e.g. ``Head/LeftEye``."""
+    paths: list[str] = []
+    for joint in rig.joints:
+        paths.append(joint.name if joint.parent is None else f"{paths[joint.parent]}/{joint.name}")
+    return paths
+
+
+def _matrices(matrices: np.ndarray) -> Vt.Matrix4dArray:
+    """Column-vector 4x4 transforms -> USD's row-vector Matrix4d array."""
+    return Vt.Matrix4dArray.FromNumpy(np.ascontiguousarray(matrices.transpose(0, 2, 1)))
+
+
+def _stage_metadata(stage: Usd.Stage, curves: Curves) -> None:
+    stage.SetDefaultPrim(stage.GetPrimAtPath(ROOT))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    stage.SetTimeCodesPerSecond(curves.fps)
+    stage.SetFramesPerSecond(curves.fps)
+    stage.SetStartTimeCode(0)
+    stage.SetEndTimeCode(len(curves) - 1)
+
+
+def _write_animation(stage: Usd.Stage, curves: Curves, rig: Rig) -> None:
+    animation = UsdSkel.Animation.Define(stage, ANIMATION)
+    animated = [index for index, joint in enumerate(rig.joints) if joint.name in curves.rotations]
+    paths = joint_paths(rig)
+    animation.CreateJointsAttr([paths[i] for i in animated])
+    animation.CreateTranslationsAttr(Vt.Vec3fArray([Gf.Vec3f(*rig.joints[i].translation) for i in animated]))
+    animation.CreateScalesAttr(Vt.Vec3hArray([Gf.Vec3h(1, 1, 1)] * len(animated)))
+    rotations = animation.CreateRotationsAttr()
+    shapes = [name for name in rig.target_names if name in curves.weights]
+    animation.CreateBlendShapesAttr(shapes)
+    weights = animation.CreateBlendShapeWeightsAttr()
+    rotation_keys = np.stack([curves.rotations[rig.joints[i].name] for i in animated], axis=1).astype(np.float32)
+    weight_keys = np.stack([curves.weights[name] for name in shapes], axis=1).astype(np.float32)
+    layer = stage.GetEditTarget().GetLayer()
+    with Sdf.ChangeBlock():
+        for attribute, keys, array in ((rotations, rotation_keys, Vt.QuatfArray), (weights, weight_keys, Vt.FloatArray)):
+            path = attribute.GetPath()
+            for k in range(len(keys)):
+                layer.SetTimeSample(path, float(k), array.FromNumpy(keys[k]))
+
+
+def _write_skeleton(stage: Usd.Stage, rig: Rig) -> UsdSkel.Skeleton:
+    skeleton = UsdSkel.Skeleton.Define(stage, SKELETON)
+    skeleton.CreateJointsAttr(joint_paths(rig))
+    skeleton.CreateBindTransformsAttr(_matrices(rig.rest_world_matrices()))
+    skeleton.CreateRestTransformsAttr(_matrices(np.array([transform_matrix(j.translation, j.rotation) for j in rig.joints])))
+    UsdSkel.BindingAPI.Apply(skeleton.GetPrim()).CreateAnimationSourceRel().SetTargets([ANIMATION])
+    return skeleton
+
+
+def _write_materials(stage: Usd.Stage, rig: Rig) -> list[UsdShade.Material]:
+    UsdGeom.Scope.Define(stage, LOOKS)
+    materials = []
+    for spec in rig.materials:
+        material = UsdShade.Material.Define(stage, LOOKS.AppendChild(spec.name))
+        shader = UsdShade.Shader.Define(stage, material.GetPath().AppendChild("PreviewSurface"))
+        shader.CreateIdAttr("UsdPreviewSurface")
+        shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*spec.base_color[:3]))
+        shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(spec.roughness)
+        shader.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(0.0)
+        material.CreateSurfaceOutput().ConnectToSource(shader.ConnectableAPI(), "surface")
+        materials.append(material)
+    return materials
+
+
+def _write_meshes(stage: Usd.Stage, rig: Rig, skeleton: UsdSkel.Skeleton, materials) -> None:
+    for mesh in rig.meshes:
+        for primitive in mesh.primitives:
+            path = ROOT.AppendChild(f"{mesh.name}_{rig.materials[primitive.material].name}")
+            geometry = UsdGeom.Mesh.Define(stage, path)
+            points = Vt.Vec3fArray.FromNumpy(primitive.positions)
+            geometry.CreatePointsAttr(points)
+            geometry.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(points))
+            geometry.CreateFaceVertexCountsAttr(Vt.IntArray(len(primitive.indices) // 3, 3))
+            geometry.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(primitive.indices.astype(np.int32)))
+            geometry.CreateNormalsAttr(Vt.Vec3fArray.FromNumpy(primitive.normals))
+            geometry.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+            geometry.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+            UsdShade.MaterialBindingAPI.Apply(geometry.GetPrim()).Bind(materials[primitive.material])
+            binding = UsdSkel.BindingAPI.Apply(geometry.GetPrim())
+            binding.CreateSkeletonRel().SetTargets([skeleton.GetPath()])
+            binding.CreateJointIndicesPrimvar(False, 1).Set(Vt.IntArray.FromNumpy(primitive.joint.astype(np.int32)))
+            binding.CreateJointWeightsPrimvar(False, 1).Set(Vt.FloatArray(len(primitive.positions), 1.0))
+            binding.CreateGeomBindTransformAttr(Gf.Matrix4d(1.0))
+            if primitive.targets:
+                targets = []
+                for name, offsets in primitive.targets.items():
+                    shape = UsdSkel.BlendShape.Define(stage, path.AppendChild(name))
+                    shape.CreateOffsetsAttr(Vt.Vec3fArray.FromNumpy(offsets))
+                    targets.append(shape.GetPath())
+                binding.CreateBlendShapesAttr(list(primitive.targets))
+                binding.CreateBlendShapeTargetsRel().SetTargets(targets)
+
+
+def _fill_stage(stage: Usd.Stage, curves: Curves, rig: Rig, anim_only: bool) -> None:
+    if not rig.joints:
+        raise InputError(f"rig {rig.name!r} has no skeleton: an animation-only USD layer needs one to bind to")
+    if anim_only:
+        stage.OverridePrim(ROOT)
+        skeleton = stage.OverridePrim(SKELETON)
+        UsdSkel.BindingAPI.Apply(skeleton).CreateAnimationSourceRel().SetTargets([ANIMATION])
+    else:
+        UsdSkel.Root.Define(stage, ROOT)
+        skeleton = _write_skeleton(stage, rig)
+        _write_meshes(stage, rig, skeleton, _write_materials(stage, rig))
+    _write_animation(stage, curves, rig)
+    if anim_only:  # defining the animation authored a def on its parent: keep it an over
+        stage.GetRootLayer().GetPrimAtPath(ROOT).specifier = Sdf.SpecifierOver
+    _stage_metadata(stage, curves)
+
+
+def usd_bytes(path: Path, curves: Curves, rig: Rig, anim_only: bool = False) -> bytes:
+    """The file's bytes for path's extension: .usda, .usdc, or .usdz (packaged by UsdUtils)."""
+    suffix = path.suffix.lower()
+    with tempfile.TemporaryDirectory(prefix="gazeexport-usd-") as folder:
+        layer_path = Path(folder) / (path.with_suffix(".usdc" if suffix == ".usdz" else suffix).name)
+        stage = Usd.Stage.CreateNew(str(layer_path))
+        _fill_stage(stage, curves, rig, anim_only)
+        stage.GetRootLayer().Save()
+        if suffix != ".usdz":
+            return layer_path.read_bytes()
+        package = Path(folder) / path.name
+        if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(str(layer_path)), str(package)):
+            raise InputError(f"OpenUSD could not package {path.name}")
+        return package.read_bytes()
