@@ -1,8 +1,8 @@
 """How closely Blender and three.js play our glTF files: worst eye angle and weight error.
 
 Usage: python benchmarks/client_agreement.py [HOPPE_DIR] [--every 7]
-Exports participant 12, 60-90 s, with --no-filter to .glb and .gltf, probes every N-th
-frame with both clients (tests/clients/), and prints the worst angle between the deformed
+Exports participant 12, 60-90 s, with --no-filter to every format, probes every N-th
+frame with each client that reads the format (tests/clients/), and prints the worst angle between the deformed
 pupils' direction and the track's, and the worst morph weight difference.
 """
 
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from test_clients import export, probe  # noqa: E402
+from test_clients import CLIENT_FORMATS, export, probe  # noqa: E402
 
 from gazeexport.animate import animate  # noqa: E402
 from gazeexport.gaze import converge, device_to_directions  # noqa: E402
@@ -37,17 +37,16 @@ def main() -> None:
     at = curves.times[frames] + track.time[0]
     centres = {name: rig.joint_position(name) for name in ("LeftEye", "RightEye")}
     expected = converge(device_to_directions(np.interp(at, track.time, track.x), np.interp(at, track.time, track.y)), centres, 1.5)
-    for client in ("blender", "threejs"):
-        for fmt, path in files.items():
-            samples = probe(client, path, [float(curves.times[f]) for f in frames])
-            angles, errors = [], []
-            for index, (frame, sample) in enumerate(zip(frames, samples)):
-                for side, joint in (("left", "LeftEye"), ("right", "RightEye")):
-                    seen = np.array(sample["pupils"][side]) - centres[joint]
-                    cosine = np.clip(seen @ expected[joint][index] / np.linalg.norm(seen), -1, 1)
-                    angles.append(np.degrees(np.arccos(cosine)))
-                errors += [abs(sample["weights"][name] - values[frame]) for name, values in curves.weights.items()]
-            print(f"{client:8s} {fmt:5s} {len(frames)} frames: worst eye angle {max(angles):.5f} deg, worst weight error {max(errors):.2g}")
+    for client, fmt in CLIENT_FORMATS:
+        samples = probe(client, files[fmt], [float(curves.times[f]) for f in frames])
+        angles, errors = [], []
+        for index, (frame, sample) in enumerate(zip(frames, samples)):
+            for side, joint in (("left", "LeftEye"), ("right", "RightEye")):
+                seen = np.array(sample["pupils"][side]) - centres[joint]
+                cosine = np.clip(seen @ expected[joint][index] / np.linalg.norm(seen), -1, 1)
+                angles.append(np.degrees(np.arccos(cosine)))
+            errors += [abs(sample["weights"][name] - values[frame]) for name, values in curves.weights.items()]
+        print(f"{client:8s} {fmt:5s} {len(frames)} frames: worst eye angle {max(angles):.5f} deg, worst weight error {max(errors):.2g}")
 
 
 if __name__ == "__main__":

@@ -15,3 +15,24 @@ def test_procedural_track_and_api_export(tmp_path):
     track = read_track_csv(tmp_path / "example.csv")
     assert track.duration > 19 and 2 <= track.blink.sum() / 7 <= 10  # blinks of ~7 frames every 2-5 s
     assert validate_file(tmp_path / "example.glb").count("error") == 0
+
+
+def test_usd_anim_layer_example(tmp_path):
+    from pxr import Usd, UsdSkel
+
+    from gazeexport.cli import main
+
+    result = subprocess.run([sys.executable, str(REPO / "examples" / "procedural_track.py"), "track.csv"], cwd=tmp_path, capture_output=True)
+    assert result.returncode == 0
+    track = str(tmp_path / "track.csv")
+    assert main(["export", track, "-o", str(tmp_path / "character.usdc"), "--focus-distance", "0.4"]) == 0
+    assert main(["export", track, "-o", str(tmp_path / "gaze.usda"), "--anim-only"]) == 0
+    script = [sys.executable, str(REPO / "examples" / "usd_anim_layer.py"), "character.usdc", "gaze.usda", "shot.usda"]
+    assert subprocess.run(script, cwd=tmp_path, capture_output=True).returncode == 0
+    shot = Usd.Stage.Open(str(tmp_path / "shot.usda"))
+    gaze = Usd.Stage.Open(str(tmp_path / "gaze.usda"))
+    attribute = "/Character/Gaze.rotations"
+    frame = 500  # the gaze layer (focus 1.5 m) wins over the character's own animation (focus 0.4 m)
+    assert shot.GetAttributeAtPath(attribute).Get(frame) == gaze.GetAttributeAtPath(attribute).Get(frame)
+    assert shot.GetAttributeAtPath(attribute).Get(frame) != Usd.Stage.Open(str(tmp_path / "character.usdc")).GetAttributeAtPath(attribute).Get(frame)
+    assert UsdSkel.Root(shot.GetPrimAtPath("/Character")) and validate_file(tmp_path / "shot.usda").ok
