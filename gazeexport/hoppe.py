@@ -28,12 +28,19 @@ FILES = ("gaze_positions.csv", "pupil_diameter.csv", "events.csv")
 
 @dataclass
 class CleaningReport:
-    """What cleaning did: counts of samples, blinks and losses, and the long losses (s)."""
+    """What cleaning did: counts of samples, blinks and losses, and the long losses (s).
+
+    ``lost``: per sample, True where a loss (not a blink) was bridged by interpolation.
+    ``strict_invalid``: per sample, True where the seed paper's strict filter rejects the raw
+    sample (gaze outside [0, 1] or a zero pupil in either eye).
+    """
 
     samples: int = 0
     blinks: int = 0
     lost_samples: int = 0
     long_losses: list[tuple[float, float]] = field(default_factory=list)
+    lost: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    strict_invalid: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
 
     def lines(self) -> list[str]:
         result = [f"{self.samples} samples, {self.blinks} blinks, {self.lost_samples} lost samples bridged by interpolation"]
@@ -86,9 +93,10 @@ def clean(time, x, y, pupils_mm, events) -> tuple[GazeTrack, CleaningReport]:
     found = pupils_mm > 0
     pupil = np.where(found.any(axis=1), np.sum(pupils_mm * found, axis=1) / np.maximum(found.sum(axis=1), 1), 0.0)
     low, high = PUPIL_RANGE_MM
-    valid = (x >= 0) & (x <= 1) & (y >= 0) & (y <= 1) & (pupil >= low) & (pupil <= high)
+    in_range = (x >= 0) & (x <= 1) & (y >= 0) & (y <= 1)
+    valid = in_range & (pupil >= low) & (pupil <= high)
     blink = np.zeros(len(time), np.uint8)
-    report = CleaningReport(samples=len(time))
+    report = CleaningReport(samples=len(time), strict_invalid=~in_range | (pupils_mm == 0).any(axis=1))
     for first, stop in _runs(events == "Blink"):
         length = time[min(stop, len(time) - 1)] - time[first]
         if BLINK_S[0] <= length <= BLINK_S[1]:
@@ -97,7 +105,8 @@ def clean(time, x, y, pupils_mm, events) -> tuple[GazeTrack, CleaningReport]:
             report.blinks += 1
     if valid.sum() < 2:
         raise InputError("the recording has fewer than two valid samples in the requested time range")
-    for first, stop in _runs(~valid & (blink == 0)):
+    report.lost = ~valid & (blink == 0)
+    for first, stop in _runs(report.lost):
         report.lost_samples += stop - first
         start_t, end_t = time[first], time[min(stop, len(time) - 1)]
         if end_t - start_t > REPORT_LOSS_S:

@@ -1,0 +1,170 @@
+"""Training windows from the Hoppe et al. 2018 data set.
+
+Each participant's recording is cleaned by gazeexport.hoppe (blink-aware: 50-500 ms Blink
+runs are blinks, x/y/pupil interpolated across them and across losses). Windows of
+``length`` samples (rows, 60 Hz) every ``stride`` rows are kept when they hold no loss
+longer than ``MAX_BRIDGED_S`` (short tracker dropouts stay bridged, longer ones exclude the
+window), or, with ``strict=True``, the seed paper's filter: no raw sample with gaze outside
+[0, 1] or a zero pupil.
+
+Features per frame: x, y (device space), pupil (mm), blink (0/1). The model sees them
+normalised to [-1, 1] by ``Normaliser``: x, y -> 2v - 1; pupil -> min-max over the
+training windows; blink -> a soft closure 2 g - 1, g the flag smoothed by a Gaussian of
+``BLINK_SIGMA_FRAMES`` (a differentiable channel the discriminator can judge). Decoding
+reads closure > 0 as closed and drops closures shorter than ``MIN_BLINK_FRAMES`` (the data's
+50 ms lower bound for a blink).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gazeexport.errors import InputError
+from gazeexport.hoppe import participant_folder, read_participant
+
+from .labels import file_bins_to_ocean, joint_class
+
+MAX_BRIDGED_S = 0.2
+BLINK_SIGMA_FRAMES = 1.0
+MIN_BLINK_FRAMES = 3  # 50 ms at 60 Hz: the shortest blink the cleaning keeps; shorter closures are dropped
+RATE_HZ = 60.0
+
+
+@dataclass
+class Recording:
+    participant: int
+    bins: tuple[int, ...]  # O, C, E, A, N bins 0..2
+    features: np.ndarray  # (N, 4) x, y, pupil_mm, blink
+    excluded: np.ndarray  # (N,) bool: a window holding such a sample is dropped
+    strict_excluded: np.ndarray  # (N,) bool: the paper's filter
+
+
+@dataclass
+class DataSummary:
+    used: list[int] = field(default_factory=list)
+    skipped: dict[int, str] = field(default_factory=dict)
+    windows: int = 0
+
+    def lines(self) -> list[str]:
+        result = [f"used {len(self.used)} participants: {', '.join(map(str, self.used))}"]
+        result += [f"skipped participant {p}: {reason}" for p, reason in self.skipped.items()]
+        return result
+
+
+def read_bins(root: Path) -> dict[int, tuple[int, ...]]:
+    """participant -> O, C, E, A, N bins from info/binned_personality.csv."""
+    path = Path(root) / "info" / "binned_personality.csv"
+    if not path.is_file():
+        raise InputError(f"{path} is missing")
+    rows = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {int(row[0]): file_bins_to_ocean(row[1:6]) for row in rows}
+
+
+def load_recordings(root: Path) -> tuple[list[Recording], DataSummary]:
+    """Every usable participant's cleaned recording; the summary says who was skipped and why."""
+    root = Path(root)
+    if not (root / "data").is_dir():
+        raise InputError(f"{root} is not a Hoppe data set folder (it has no data/ folder)")
+    bins = read_bins(root)
+    summary, recordings = DataSummary(), []
+    for folder in sorted((root / "data").glob("Participant[0-9][0-9]")):
+        participant = int(folder.name[-2:])
+        if participant not in bins:
+            summary.skipped[participant] = "no personality bins in info/binned_personality.csv"
+            continue
+        try:
+            participant_folder(root, participant)
+            track, report = read_participant(root, participant)
+        except InputError as error:
+            summary.skipped[participant] = str(error)
+            continue
+        features = np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1)
+        long_loss = np.zeros(len(track), bool)
+        for first, stop in _runs(report.lost):
+            if stop - first > MAX_BRIDGED_S * RATE_HZ:
+                long_loss[first:stop] = True
+        recordings.append(Recording(participant, bins[participant], features, long_loss, report.strict_invalid))
+        summary.used.append(participant)
+    if not recordings:
+        raise InputError(f"no usable participant in {root}")
+    return recordings, summary
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
+
+
+def make_windows(recordings: list[Recording], length: int = 300, stride: int = 60, strict: bool = False):
+    """(W, length, 4) raw feature windows, (W, 5) bins and (W,) participant of each window."""
+    windows, bins, owners = [], [], []
+    for recording in recordings:
+        excluded = recording.strict_excluded if strict else recording.excluded
+        bad = np.concatenate([[0], np.cumsum(excluded)])
+        for start in range(0, len(recording.features) - length + 1, stride):
+            if bad[start + length] == bad[start]:
+                windows.append(recording.features[start : start + length])
+                bins.append(recording.bins)
+                owners.append(recording.participant)
+    if not windows:
+        raise InputError("no window passes the filter")
+    return np.stack(windows).astype(np.float32), np.array(bins, np.int64), np.array(owners)
+
+
+@dataclass(frozen=True)
+class Normaliser:
+    """Maps raw features to the model's [-1, 1] channels and back (module docstring)."""
+
+    pupil_min_mm: float
+    pupil_max_mm: float
+
+    @classmethod
+    def fit(cls, windows: np.ndarray) -> "Normaliser":
+        return cls(float(windows[..., 2].min()), float(windows[..., 2].max()))
+
+    def encode(self, windows: np.ndarray) -> np.ndarray:
+        """(W, T, 4) raw -> (W, T, 4) in [-1, 1]."""
+        out = np.empty_like(windows, dtype=np.float32)
+        out[..., :2] = 2 * windows[..., :2] - 1
+        out[..., 2] = 2 * (windows[..., 2] - self.pupil_min_mm) / (self.pupil_max_mm - self.pupil_min_mm) - 1
+        out[..., 3] = 2 * _gaussian_smooth(windows[..., 3], BLINK_SIGMA_FRAMES) - 1
+        return out
+
+    def decode(self, channels: np.ndarray) -> np.ndarray:
+        """(..., 4) model channels -> raw x, y, pupil_mm (clipped to the training range), blink 0/1."""
+        out = np.empty(channels.shape, np.float64)
+        out[..., :2] = np.clip((channels[..., :2] + 1) / 2, 0, 1)
+        pupil = (channels[..., 2] + 1) / 2 * (self.pupil_max_mm - self.pupil_min_mm) + self.pupil_min_mm
+        out[..., 2] = np.clip(pupil, self.pupil_min_mm, self.pupil_max_mm)
+        out[..., 3] = _drop_short_runs(channels[..., 3] > 0, MIN_BLINK_FRAMES)
+        return out
+
+    def to_json(self) -> dict:
+        return {"pupil_min_mm": self.pupil_min_mm, "pupil_max_mm": self.pupil_max_mm}
+
+
+def _drop_short_runs(flags: np.ndarray, length: int) -> np.ndarray:
+    """Flags along the last axis with runs shorter than ``length`` removed (a morphological opening)."""
+    pad = [(0, 0)] * (flags.ndim - 1)
+    padded = np.pad(flags, pad + [(0, length - 1)])
+    eroded = np.logical_and.reduce([padded[..., k : k + flags.shape[-1]] for k in range(length)])
+    padded = np.pad(eroded, pad + [(length - 1, 0)])
+    return np.logical_or.reduce([padded[..., k : k + flags.shape[-1]] for k in range(length)])
+
+
+def _gaussian_smooth(flags: np.ndarray, sigma: float) -> np.ndarray:
+    radius = int(np.ceil(3 * sigma))
+    kernel = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma) ** 2)
+    kernel /= kernel.sum()
+    padded = np.pad(flags, [(0, 0)] * (flags.ndim - 1) + [(radius, radius)], mode="edge")
+    return np.apply_along_axis(lambda row: np.convolve(row, kernel, mode="valid"), -1, padded)
+
+
+def labels_for(bins: np.ndarray, condition: str) -> np.ndarray:
+    """Class labels for a condition: 'joint' -> 0..242; one trait letter -> its bin 0..2."""
+    if condition == "joint":
+        return np.array([joint_class(tuple(b)) for b in bins])
+    return bins[:, "OCEAN".index(condition)]

@@ -1,0 +1,40 @@
+"""Per-bin statistics of windows: what the evidence table compares (real vs synthetic).
+
+Per trait and bin: window count, blink rate (blink onsets per minute at 60 Hz), mean x,
+mean y and mean pupil (mm).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .labels import BIN_LETTERS, TRAITS
+
+RATE_HZ = 60.0
+
+
+def blinks_per_minute(blink: np.ndarray) -> float:
+    """Blink onsets per minute over (W, T) 0/1 flags (an onset: 0 -> 1, or 1 at a window start)."""
+    flags = np.asarray(blink) > 0.5
+    onsets = flags[:, 0].sum() + np.sum(flags[:, 1:] & ~flags[:, :-1])
+    return float(onsets / (flags.size / RATE_HZ / 60.0))
+
+
+def window_stats(windows: np.ndarray) -> dict:
+    """Statistics of (W, T, 4) raw windows (x, y, pupil_mm, blink)."""
+    return {
+        "windows": len(windows),
+        "blinks_per_min": round(blinks_per_minute(windows[..., 3]), 2),
+        "mean_x": round(float(windows[..., 0].mean()), 4),
+        "mean_y": round(float(windows[..., 1].mean()), 4),
+        "mean_pupil_mm": round(float(windows[..., 2].mean()), 3),
+    }
+
+
+def per_bin_stats(windows: np.ndarray, bins: np.ndarray) -> dict:
+    """{"O": {"L": stats, "M": ..., "H": ...}, ...} over raw windows and their (W, 5) bins."""
+    result = {}
+    for index, trait in enumerate(TRAITS):
+        result[trait] = {letter: window_stats(windows[bins[:, index] == b]) for b, letter in enumerate(BIN_LETTERS)
+                         if np.any(bins[:, index] == b)}
+    return result

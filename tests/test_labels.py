@@ -1,0 +1,42 @@
+"""Trait order, joint classes and OCEAN codes."""
+
+import numpy as np
+import pytest
+
+from gan.labels import class_bins, code, file_bins_to_ocean, joint_class
+from gazeexport.errors import InputError
+from gazeexport.ocean import choose_condition, parse_code
+
+
+def test_file_order_maps_to_ocean():
+    # binned_personality.csv: N, E, O, A, C with bins 1..3
+    assert file_bins_to_ocean([3, 1, 2, 2, 1]) == (1, 0, 0, 1, 2)  # O=2-1, C=1-1, E=1-1, A=2-1, N=3-1
+
+
+def test_joint_class_round_trip():
+    assert joint_class((0, 0, 0, 0, 0)) == 0 and joint_class((2, 2, 2, 2, 2)) == 242
+    assert joint_class((1, 0, 0, 0, 0)) == 81  # O is the most significant digit
+    assert all(joint_class(class_bins(c)) == c for c in range(243))
+    assert code((2, 1, 0, 2, 0)) == "HMLHL"
+
+
+def test_parse_codes():
+    assert parse_code("HMLHL") == (2, 1, 0, 2, 0)
+    assert parse_code(" hmlhl ") == (2, 1, 0, 2, 0)
+    assert parse_code("??h??") == (None, None, 2, None, None)
+    for bad in ("HMLH", "HMLHX", "", "HMLHLL", "12345"):
+        with pytest.raises(InputError, match="five letters L, M, H or \\?"):
+            parse_code(bad)
+
+
+def test_conditions():
+    rng = np.random.default_rng(0)
+    windows = {joint_class((2, 1, 0, 2, 0)): 10, joint_class((2, 0, 0, 0, 0)): 30, joint_class((0, 0, 0, 0, 0)): 5}
+    full = choose_condition(parse_code("HMLHL"), windows, rng)
+    assert (full.model, full.label, full.code) == ("joint", joint_class((2, 1, 0, 2, 0)), "HMLHL")
+    single = choose_condition(parse_code("??H??"), windows, rng)
+    assert (single.model, single.label, single.code) == ("E", 2, "??H??")
+    drawn = [choose_condition(parse_code("H?L??"), windows, np.random.default_rng(s)).code for s in range(200)]
+    assert set(drawn) == {"HMLHL", "HLLLL"} and 0.6 < drawn.count("HLLLL") / 200 < 0.9  # 30:10 by windows
+    unseen = choose_condition(parse_code("L?H??"), windows, np.random.default_rng(1))
+    assert unseen.code[0] == "L" and unseen.code[2] == "H" and "?" not in unseen.code
