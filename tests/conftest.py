@@ -58,3 +58,33 @@ def write_synthetic(folder: Path, name: str = "gaze", formats=("glb", "gltf")):
     for fmt in formats:
         write_files(WRITERS[fmt](folder / f"{name}.{fmt}", track, curves, rig, False))
     return rig, curves
+
+
+def make_hoppe(root: Path, participants: dict[int, tuple[int, ...]], samples: int = 1500, seed: int = 0) -> Path:
+    """A small data set in the Hoppe layout; participants: number -> file bins (N, E, O, A, C, 1..3).
+
+    Each recording has fixations, a 100 ms blink every 3 s (labelled Blink, pupil 0) and one
+    1 s tracking loss (gaze far outside [0, 1]).
+    """
+    rng = np.random.default_rng(seed)
+    (root / "info").mkdir(parents=True, exist_ok=True)
+    rows = ["participant,Neuroticism,Extraversion,Openness,Agreeableness,Conscientiousness,Perceptual Curiosity Scale,Curiosity and Exploration Inventory"]
+    for number, bins in participants.items():
+        rows.append(",".join(str(float(v)) for v in (number, *bins, 2, 2)))
+        folder = root / "data" / f"Participant{number:02d}"
+        folder.mkdir(parents=True)
+        time = np.arange(samples) / 60.0
+        x = np.repeat(rng.uniform(0.2, 0.8, samples // 20 + 1), 20)[:samples]
+        y = np.repeat(rng.uniform(0.3, 0.9, samples // 20 + 1), 20)[:samples]
+        pupil = np.stack([np.full(samples, 3.0 + number % 3), np.full(samples, 3.2 + number % 3)], 1)
+        events = np.full(samples, "Fixation", dtype=object)
+        for start in range(90, samples - 10, 180):
+            events[start : start + 6] = "Blink"
+            pupil[start : start + 6] = 0
+        x[600:660] = 1.7  # a one-second loss
+        np.savetxt(folder / "gaze_positions.csv", np.stack([time, x, y], 1), delimiter=",", header="time,x,y", comments="")
+        np.savetxt(folder / "pupil_diameter.csv", np.column_stack([time, pupil]), delimiter=",",
+                   header="time,right pupil diameter,left pupil diameter", comments="")
+        (folder / "events.csv").write_text("event strings\n" + "\n".join(events) + "\n")
+    (root / "info" / "binned_personality.csv").write_text("\n".join(rows) + "\n")
+    return root

@@ -1,0 +1,80 @@
+"""The conditional GAN of the seed paper (PAPER.md), in PyTorch.
+
+Generator: noise (100) -> dense -> (4, T/4), LeakyReLU; label embedding (50) -> dense ->
+(4, T/4); concatenated (8 channels) -> ConvTranspose1d 128 (stride 1) -> 64 (stride 2) ->
+4 (stride 2), kernel 15, batch norm + ReLU between, tanh out: (4, T) channels x, y, pupil,
+blink closure, all in [-1, 1].
+Discriminator: label embedding -> dense T -> one extra input channel; two Conv1d of 128
+filters (kernel 15, stride 2, LeakyReLU 0.2, dropout 0.3); dense -> one logit.
+
+Label embedding: a trait model embeds its 3 bins (3 x 50). The joint model's label is the
+class 0..242, embedded as the sum of one 3 x 50 embedding per trait: the paper's 243-row
+table leaves the 219 classes that never occur in the data at their random start, while the
+sum composes every class from bins the data does show.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+LATENT = 100
+EMBEDDING = 50
+KERNEL = 15
+CHANNELS = 4
+
+
+class LabelEmbedding(nn.Module):
+    def __init__(self, condition: str):
+        super().__init__()
+        self.traits = 5 if condition == "joint" else 1
+        self.tables = nn.ModuleList(nn.Embedding(3, EMBEDDING) for _ in range(self.traits))
+
+    def forward(self, labels: torch.Tensor) -> torch.Tensor:
+        total = 0
+        for index, table in enumerate(self.tables):
+            bins = torch.div(labels, 3 ** (self.traits - 1 - index), rounding_mode="floor") % 3
+            total = total + table(bins)
+        return total
+
+
+class Generator(nn.Module):
+    def __init__(self, condition: str, length: int = 300):
+        super().__init__()
+        self.quarter = length // 4
+        self.embedding = LabelEmbedding(condition)
+        self.label_dense = nn.Linear(EMBEDDING, 4 * self.quarter)
+        self.noise_dense = nn.Linear(LATENT, 4 * self.quarter)
+        self.deconv1 = nn.ConvTranspose1d(8, 128, KERNEL, stride=1, padding=7)
+        self.norm1 = nn.BatchNorm1d(128)
+        self.deconv2 = nn.ConvTranspose1d(128, 64, KERNEL, stride=2, padding=7, output_padding=1)
+        self.norm2 = nn.BatchNorm1d(64)
+        self.deconv3 = nn.ConvTranspose1d(64, CHANNELS, KERNEL, stride=2, padding=7, output_padding=1)
+
+    def forward(self, noise: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
+        """(B, 100) noise, (B,) labels -> (B, 4, T) in [-1, 1]."""
+        label = self.label_dense(self.embedding(labels)).view(-1, 4, self.quarter)
+        noise = nn.functional.leaky_relu(self.noise_dense(noise), 0.2).view(-1, 4, self.quarter)
+        h = torch.relu(self.norm1(self.deconv1(torch.cat([noise, label], dim=1))))
+        h = torch.relu(self.norm2(self.deconv2(h)))
+        return torch.tanh(self.deconv3(h))
+
+
+class Discriminator(nn.Module):
+    def __init__(self, condition: str, length: int = 300, spectral_norm: bool = True):
+        super().__init__()
+        wrap = nn.utils.parametrizations.spectral_norm if spectral_norm else (lambda layer: layer)
+        self.length = length
+        self.embedding = LabelEmbedding(condition)
+        self.label_dense = nn.Linear(EMBEDDING, length)
+        self.conv1 = wrap(nn.Conv1d(CHANNELS + 1, 128, KERNEL, stride=2, padding=7))
+        self.conv2 = wrap(nn.Conv1d(128, 128, KERNEL, stride=2, padding=7))
+        self.dropout = nn.Dropout(0.3)
+        self.out = wrap(nn.Linear(128 * (length // 4), 1))
+
+    def forward(self, windows: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
+        """(B, 4, T) windows, (B,) labels -> (B,) logits (real > 0)."""
+        label = self.label_dense(self.embedding(labels)).view(-1, 1, self.length)
+        h = self.dropout(nn.functional.leaky_relu(self.conv1(torch.cat([windows, label], dim=1)), 0.2))
+        h = self.dropout(nn.functional.leaky_relu(self.conv2(h), 0.2))
+        return self.out(h.flatten(1)).squeeze(1)

@@ -1,0 +1,166 @@
+"""Training: the conditional GAN on Hoppe windows, with checkpoints and resume.
+
+Losses: binary cross-entropy on logits, one-sided label smoothing (real target 0.9), and
+spectral norm in the discriminator (both common GAN stabilisers). Adam 1e-4, beta1 0.5,
+batch 64, as the paper. Deterministic for a seed: torch and numpy are seeded, torch runs
+deterministic algorithms, and resuming restores every RNG state.
+
+Files in ``out``: ``CONDITION.safetensors`` + ``.json`` (the generator and its metadata: what
+sampling loads) and ``CONDITION.state.safetensors`` + ``.json`` (discriminator, optimisers, RNG
+states: what resume loads), both written every ``checkpoint_every`` epochs and at the end.
+"""
+
+from __future__ import annotations
+
+import subprocess
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from gazeexport.errors import InputError
+
+from . import models
+from .checkpoint import load_checkpoint, save_checkpoint
+from .data import Normaliser, labels_for, load_recordings, make_windows
+from .labels import JOINT_CLASSES, TRAITS
+from .stats import per_bin_stats
+
+
+@dataclass
+class TrainConfig:
+    condition: str = "joint"  # "joint" or one of O, C, E, A, N
+    epochs: int = 30
+    seed: int = 0
+    batch: int = 64
+    learning_rate: float = 1e-4
+    beta1: float = 0.5
+    length: int = 300
+    stride: int = 60
+    strict: bool = False
+    real_label: float = 0.9
+    spectral_norm: bool = True
+    checkpoint_every: int = 5
+
+
+def classes(condition: str) -> int:
+    return JOINT_CLASSES if condition == "joint" else 3
+
+
+def class_windows(bins: np.ndarray) -> dict[str, int]:
+    """Training windows per joint class (what a partial OCEAN code draws from)."""
+    classes_, counts = np.unique(labels_for(bins, "joint"), return_counts=True)
+    return {str(int(c)): int(n) for c, n in zip(classes_, counts)}
+
+
+def git_revision() -> str:
+    result = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent)
+    return result.stdout.strip() or "unknown"
+
+
+def _tensors(module: torch.nn.Module, prefix: str) -> dict[str, np.ndarray]:
+    return {f"{prefix}{k}": v.detach().cpu().numpy() for k, v in module.state_dict().items()}
+
+
+def _optimizer_tensors(optimizer: torch.optim.Optimizer, prefix: str) -> dict[str, np.ndarray]:
+    result = {}
+    for index, state in optimizer.state_dict()["state"].items():
+        for key, value in state.items():
+            result[f"{prefix}{index}.{key}"] = torch.as_tensor(value).cpu().numpy()
+    return result
+
+
+def _load_optimizer(optimizer: torch.optim.Optimizer, tensors: dict[str, np.ndarray], prefix: str) -> None:
+    state = optimizer.state_dict()
+    for name, value in tensors.items():
+        if name.startswith(prefix):
+            index, key = name[len(prefix):].split(".")
+            state["state"].setdefault(int(index), {})[key] = torch.from_numpy(value.copy())
+    optimizer.load_state_dict(state)
+
+
+def train(data: Path, config: TrainConfig, out: Path, progress: bool = True, log=print) -> Path:
+    """Train (or resume) one model; returns the generator checkpoint's stem."""
+    if config.condition not in ("joint", *TRAITS):
+        raise InputError(f"condition must be joint or one of {', '.join(TRAITS)}, not {config.condition!r}")
+    if config.epochs < 1:
+        raise InputError(f"epochs must be at least 1, not {config.epochs}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    torch.manual_seed(config.seed)
+    torch.use_deterministic_algorithms(True)
+    rng = np.random.default_rng(config.seed)
+
+    recordings, summary = load_recordings(data)
+    for line in summary.lines():
+        log(line)
+    raw, bins, owners = make_windows(recordings, config.length, config.stride, config.strict)
+    summary.windows = len(raw)
+    normaliser = Normaliser.fit(raw)
+    windows = torch.from_numpy(normaliser.encode(raw)).permute(0, 2, 1).contiguous()
+    labels = torch.from_numpy(labels_for(bins, config.condition))
+    log(f"{len(raw)} windows of {config.length} frames (stride {config.stride}, {'strict' if config.strict else 'blink-aware'} filter)")
+
+    generator = models.Generator(config.condition, config.length)
+    discriminator = models.Discriminator(config.condition, config.length, config.spectral_norm)
+    adam = dict(lr=config.learning_rate, betas=(config.beta1, 0.999))
+    optimizer_g = torch.optim.Adam(generator.parameters(), **adam)
+    optimizer_d = torch.optim.Adam(discriminator.parameters(), **adam)
+    stem, state_stem = out / config.condition, out / f"{config.condition}.state"
+    start_epoch = 0
+    if state_stem.with_name(f"{state_stem.name}.json").exists():
+        state, state_meta = load_checkpoint(state_stem)
+        if state_meta["config"] != asdict(config) | {"epochs": state_meta["config"]["epochs"]}:
+            raise InputError(f"{state_stem} was trained with another configuration; use another --out")
+        generator.load_state_dict({k[2:]: torch.from_numpy(v.copy()) for k, v in state.items() if k.startswith("g.")})
+        discriminator.load_state_dict({k[2:]: torch.from_numpy(v.copy()) for k, v in state.items() if k.startswith("d.")})
+        _load_optimizer(optimizer_g, state, "og.")
+        _load_optimizer(optimizer_d, state, "od.")
+        torch.set_rng_state(torch.from_numpy(state["rng.torch"].copy()))
+        rng.bit_generator.state = state_meta["numpy_rng"]
+        start_epoch = state_meta["epochs_done"]
+        log(f"resuming {config.condition} after epoch {start_epoch}")
+
+    bce = torch.nn.BCEWithLogitsLoss()
+    steps = len(windows) // config.batch
+    meta = {
+        "architecture": {"model": "durupinar-cgan-1d", "condition": config.condition, "classes": classes(config.condition),
+                         "length": config.length, "latent": models.LATENT, "embedding": models.EMBEDDING,
+                         "kernel": models.KERNEL, "channels": ["x", "y", "pupil", "blink"]},
+        "normaliser": normaliser.to_json(),
+        "labels": {"traits": TRAITS, "bins": "0 low, 1 medium, 2 high",
+                   "joint": "class = sum(bin[i] * 3 ** (4 - i)) over O, C, E, A, N"},
+        "data": {"used": summary.used, "skipped": {str(k): v for k, v in summary.skipped.items()}, "windows": summary.windows,
+                 "per_bin": per_bin_stats(raw, bins), "class_windows": class_windows(bins)},
+        "config": asdict(config),
+        "git_revision": git_revision(),
+    }
+    for epoch in range(start_epoch, config.epochs):
+        generator.train()
+        discriminator.train()
+        order = torch.from_numpy(rng.permutation(len(windows)))
+        bar = tqdm(range(steps), desc=f"{config.condition} epoch {epoch + 1}/{config.epochs}", disable=not progress, leave=False)
+        for step in bar:
+            batch = order[step * config.batch : (step + 1) * config.batch]
+            real, label = windows[batch], labels[batch]
+            fake = generator(torch.randn(len(batch), models.LATENT), label)
+            loss_d = bce(discriminator(real, label), torch.full((len(batch),), config.real_label)) + bce(
+                discriminator(fake.detach(), label), torch.zeros(len(batch)))
+            optimizer_d.zero_grad()
+            loss_d.backward()
+            optimizer_d.step()
+            loss_g = bce(discriminator(fake, label), torch.ones(len(batch)))
+            optimizer_g.zero_grad()
+            loss_g.backward()
+            optimizer_g.step()
+            bar.set_postfix(d=f"{loss_d.item():.3f}", g=f"{loss_g.item():.3f}")
+        done = epoch + 1
+        if done % config.checkpoint_every == 0 or done == config.epochs:
+            save_checkpoint(stem, _tensors(generator, ""), {**meta, "epochs_done": done})
+            state = {**_tensors(generator, "g."), **_tensors(discriminator, "d."), **_optimizer_tensors(optimizer_g, "og."),
+                     **_optimizer_tensors(optimizer_d, "od."), "rng.torch": torch.get_rng_state().numpy()}
+            save_checkpoint(state_stem, state, {"config": asdict(config), "epochs_done": done, "numpy_rng": rng.bit_generator.state})
+            log(f"epoch {done}: loss D {loss_d.item():.3f}, G {loss_g.item():.3f}; saved {stem}.safetensors")
+    return stem
