@@ -2,19 +2,22 @@
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
 import click
 
 import rigs
+from gan.labels import TRAITS
 
 from . import __version__
 from .animate import animate
 from .atomic import check_writable, write_files
 from .errors import InputError
 from .hoppe import read_participant
-from .track import read_track_csv
+from .ocean import choose_condition, parse_code
+from .track import GazeTrack, read_track_csv
 from .validate import validate_file
 from .writers import ANIM_ONLY, TRACK_ONLY, WRITERS, known, output_paths
 
@@ -62,12 +65,95 @@ def export(track_csv, hoppe, participant, start, duration, output, formats, fps,
             click.echo(f"participant {participant}: {line}")
     else:
         track = read_track_csv(track_csv)
+    _write(paths, track, rig, fps, focus_distance, no_filter, anim_only, force)
+
+
+def _write(paths, track, rig, fps, focus_distance, no_filter, anim_only, force) -> None:
+    """Animate the track (unless only the track is asked for) and write every output."""
     curves = None if set(paths) <= TRACK_ONLY else animate(track, rig, fps, focus_distance, smooth=not no_filter)
     contents = {}
     for fmt, path in paths.items():
         contents.update(WRITERS[fmt](path, track, curves, rig, anim_only))
     for path in write_files(contents, force):
         click.echo(f"wrote {path}")
+
+
+def parse_duration(text: str) -> float:
+    """Seconds from '30', '30s', '2m', '1.5h' or '1m30s'; InputError otherwise."""
+    match = re.fullmatch(r"\s*(?:(\d+(?:\.\d*)?)h)?\s*(?:(\d+(?:\.\d*)?)m(?:in)?)?\s*(?:(\d+(?:\.\d*)?)s?)?\s*", text.lower())
+    if not text.strip() or match is None or not any(match.groups()):
+        raise InputError(f"duration {text!r} is not a length of time like 30s, 2m, 1h or 1m30s")
+    hours, minutes, seconds = (float(group or 0) for group in match.groups())
+    return hours * 3600 + minutes * 60 + seconds
+
+
+def pick_model(folder_or_file: Path | None, name: str, code: str):
+    """Model ``name`` ("joint" or a trait) from a checkpoint folder (default: the shipped one) or one checkpoint."""
+    from gan.sampling import SHIPPED, load_model
+
+    path = Path(folder_or_file) if folder_or_file else SHIPPED
+    model = load_model(path / name if path.is_dir() else path)
+    if model.name != name:
+        raise InputError(f"{path} is the {model.name} model; code {code} needs the {name} model")
+    return model
+
+
+@cli.command()
+@click.option("--ocean", "code", required=True, help="Five letters L/M/H (or ? for open) in the order O, C, E, A, N, e.g. HMLHL.")
+@click.option("--duration", default="30s", show_default=True, help="Clip length: 30s, 2m, 1h, 1m30s (at most 2 h).")
+@click.option("--seed", default="0", show_default=True, help="Random seed (an integer); the same seed gives the same files.")
+@click.option("--fps", type=float, default=60.0, show_default=True, help="Animation frames per second.")
+@click.option("--model", "model_path", type=click.Path(path_type=Path), help="A checkpoint or a folder of them (default: the shipped models).")
+@click.option("--rig", "rig_name", default="reference", show_default=True, help="Rig to animate (see `gazeexport rigs`).")
+@click.option("-o", "--output", type=click.Path(path_type=Path, dir_okay=False), help=f"Output file; format from its extension ({known()}).")
+@click.option("--format", "formats", help="Comma-separated formats to write beside -o (default without -o: glb,usda,csv).")
+@click.option("--focus-distance", type=float, default=1.5, show_default=True, help="Metres to the point both eyes converge on.")
+@click.option("--no-filter", is_flag=True, help="Animate the sampled track exactly (no saccade-preserving clean-up).")
+@click.option("--force", is_flag=True, help="Replace output files that exist.")
+def sample(code, duration, seed, fps, model_path, rig_name, output, formats, focus_distance, no_filter, force) -> None:
+    """Sample personality-driven eye behaviour from the GAN and write it as animation files."""
+    import numpy as np
+
+    from gan.sampling import sample as sample_arrays
+
+    bins = parse_code(code)
+    seconds = parse_duration(duration)
+    if not re.fullmatch(r"-?\d+", seed.strip()):
+        raise InputError(f"seed {seed!r} is not an integer")
+    seed_value = int(seed)
+    if output is None:
+        stem = Path(f"{code.strip().upper().replace('?', 'x')}_s{seed_value}")  # '?' is awkward in file names
+        paths = output_paths(stem, (formats or "glb,usda,csv").split(","))
+    else:
+        paths = output_paths(output, formats.split(",") if formats else None)
+    check_writable(list(paths.values()), force)
+    rig = rigs.load_rig(rig_name)
+    given = code.strip().upper()
+    joint = pick_model(model_path, "joint", given) if sum(b is not None for b in bins) != 1 else None
+    condition = choose_condition(bins, joint.class_windows if joint else {}, np.random.default_rng(seed_value))
+    model = joint or pick_model(model_path, condition.model, condition.code)
+    click.echo(f"sampling {seconds:g} s of {condition.code} from the {condition.model} model (seed {seed_value})")
+    arrays = sample_arrays(model, condition.label, seconds, seed_value)
+    track = GazeTrack(arrays["time"], arrays["x"], arrays["y"], arrays["pupil_mm"], arrays["blink"])
+    _write(paths, track, rig, fps, focus_distance, no_filter, False, force)
+
+
+@cli.command()
+@click.option("--data", type=click.Path(path_type=Path), envvar="GAZEEXPORT_DATA", required=True, help="Hoppe data set folder (default: $GAZEEXPORT_DATA).")
+@click.option("--condition", type=click.Choice(["joint", *TRAITS]), default="joint", show_default=True, help="One joint model (243 classes) or one trait's model.")
+@click.option("--epochs", type=int, default=40, show_default=True)
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--stride", type=int, default=60, show_default=True, help="Frames between window starts.")
+@click.option("--strict", is_flag=True, help="The seed paper's window filter instead of the blink-aware one.")
+@click.option("--out", type=click.Path(path_type=Path, file_okay=False), default=Path("checkpoints"), show_default=True, help="Folder for checkpoints; training resumes from one found there.")
+def train(data, condition, epochs, seed, stride, strict, out) -> None:
+    """Train the conditional GAN on the Hoppe data set (CPU is enough; resumes when interrupted)."""
+    try:
+        from gan.train import TrainConfig, train as run_training
+    except ImportError as error:
+        raise InputError(f"training needs torch and tqdm (pip install 'gazeexport[train]'): {error}") from None
+    stem = run_training(data, TrainConfig(condition=condition, epochs=epochs, seed=seed, stride=stride, strict=strict), out, log=click.echo)
+    click.echo(f"wrote {stem}.safetensors and {stem}.json")
 
 
 @cli.command()

@@ -1,0 +1,54 @@
+"""Evidence that the models learned personality: per trait and bin, synthetic vs real.
+
+Usage: python benchmarks/personality_evidence.py [--models gan/weights] [--windows 1000] [--seed 0]
+For each trait, its model generates ``--windows`` windows (300 frames, 5 s) per bin; the joint
+model generates the same number per bin with the other traits drawn from the training
+windows' codes. Printed as a markdown table next to the real training windows' statistics
+(stored in each checkpoint's metadata): blink rate (blinks/min), mean x, mean y, mean pupil (mm).
+"""
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from gan.labels import BIN_LETTERS, TRAITS, class_bins
+from gan.sampling import SHIPPED, load_model
+from gan.stats import window_stats
+
+
+def synthetic(model, labels, rng):
+    noise = rng.standard_normal((len(labels), model.generator.latent)).astype(np.float32)
+    return model.normaliser.decode(model.generator.windows(noise, np.asarray(labels)))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--models", type=Path, default=SHIPPED)
+    parser.add_argument("--windows", type=int, default=1000)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    rng = np.random.default_rng(args.seed)
+    joint = load_model(args.models / "joint")
+    classes = np.array(list(joint.class_windows))
+    weights = np.array(list(joint.class_windows.values()), float)
+    print("| trait | bin | blinks/min real | trait model | joint model | mean x real | trait | joint "
+          "| mean y real | trait | joint | pupil mm real | trait | joint |")
+    print("|" + " --- |" * 14)
+    for index, trait in enumerate(TRAITS):
+        model = load_model(args.models / trait)
+        for b, letter in enumerate(BIN_LETTERS):
+            real = model.meta["data"]["per_bin"][trait].get(letter)
+            if real is None:
+                continue
+            ours = window_stats(synthetic(model, np.full(args.windows, b), rng))
+            agree = np.array([class_bins(c)[index] == b for c in classes])
+            drawn = rng.choice(classes[agree], size=args.windows, p=weights[agree] / weights[agree].sum())
+            theirs = window_stats(synthetic(joint, drawn, rng))
+            cells = [f"{real[k]:.2f} | {ours[k]:.2f} | {theirs[k]:.2f}" if k != "blinks_per_min" else
+                     f"{real[k]:.1f} | {ours[k]:.1f} | {theirs[k]:.1f}" for k in ("blinks_per_min", "mean_x", "mean_y", "mean_pupil_mm")]
+            print(f"| {trait} | {letter} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,83 @@
+"""Benchmark of sampling: end-to-end `gazeexport sample` of 60 s, sampling 1 hour, and torch's cost.
+
+Usage: python benchmarks/sample_benchmark.py [--repeats 3]
+Prints, from one run: the wall time and peak RSS of `gazeexport sample --ocean HMLHL
+--duration 60s` in a fresh process (median of the repeats), the time and peak RSS growth of
+sampling 1 hour of track with the shipped joint model (numpy), the time `import torch` takes
+in a fresh process (what the CLI would pay with a torch inference path), and the time of
+1000 generator windows through numpy and through torch (when torch is installed).
+"""
+
+import argparse
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from gan.sampling import SHIPPED, load_model, sample
+
+
+def fresh_process(command: list[str], repeats: int) -> tuple[float, float]:
+    """Median wall seconds and the largest peak RSS (MiB) of a command in fresh processes."""
+    seconds, peaks = [], []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = subprocess.run(
+            [sys.executable, "-c", "import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True, capture_output=True); "
+             "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)", *command],
+            capture_output=True, text=True, check=True)
+        seconds.append(time.perf_counter() - start)
+        peaks.append(int(result.stdout) / 1024)
+    return statistics.median(seconds), max(peaks)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    folder = Path(tempfile.mkdtemp(prefix="gazeexport-sample-"))
+    cli = str(Path(sys.executable).with_name("gazeexport"))
+    seconds, peak = fresh_process([cli, "sample", "--ocean", "HMLHL", "--duration", "60s", "-o", str(folder / "clip.glb"),
+                                   "--format", "glb,usda,csv", "--force"], args.repeats)
+    print(f"gazeexport sample --ocean HMLHL --duration 60s (glb, usda, csv): {seconds:.2f} s, peak RSS {peak:.0f} MiB (median of {args.repeats})")
+
+    model = load_model(SHIPPED / "joint")
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    start = time.perf_counter()
+    arrays = sample(model, 140, 3600.0, seed=0)
+    hour_s = time.perf_counter() - start
+    growth = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024
+    print(f"sampling 1 hour ({len(arrays['time'])} frames) with the joint model: {hour_s:.2f} s, peak RSS growth {growth:.0f} MiB")
+
+    torch_s, _ = fresh_process([sys.executable, "-c", "import torch"], args.repeats)
+    bare_s, _ = fresh_process([sys.executable, "-c", "pass"], args.repeats)
+    print(f"import torch in a fresh process: {torch_s - bare_s:.2f} s (over a bare interpreter's {bare_s:.2f} s)")
+
+    noise = np.random.default_rng(0).standard_normal((1000, 100)).astype(np.float32)
+    labels = np.full(1000, 140)
+    start = time.perf_counter()
+    model.generator.windows(noise, labels)
+    numpy_s = time.perf_counter() - start
+    try:
+        import torch
+
+        from gan.models import Generator
+    except ImportError:
+        print(f"1000 windows: numpy {numpy_s:.2f} s (torch not installed)")
+        return
+    generator = Generator("joint")
+    generator.load_state_dict({k: torch.from_numpy(v.copy()) for k, v in model.generator.t.items()})
+    generator.eval()
+    start = time.perf_counter()
+    with torch.no_grad():
+        generator(torch.from_numpy(noise), torch.from_numpy(labels))
+    print(f"1000 windows: numpy {numpy_s:.2f} s, torch {time.perf_counter() - start:.2f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,104 @@
+"""Generation with numpy only: the trained generator's forward pass, and seamless tracks of any length.
+
+The numpy forward pass reproduces ``gan.models.Generator`` in evaluation mode (batch norm with
+its running statistics) from the checkpoint's tensors; tests hold it equal to torch's.
+
+Long tracks: windows of T frames are generated with the paper's latent continuity (each
+window keeps the first half of the previous window's noise), their first and last
+``MARGIN`` frames are dropped, and consecutive windows overlap by ``OVERLAP`` frames. At each
+seam, ``CANDIDATES`` next windows are drawn and the one and cut frame inside the overlap where
+it comes closest to the track so far (x, y, pupil; a blink mismatch costs extra) are kept:
+a hard cut, no blending, so saccades stay sharp.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+MARGIN = 30
+OVERLAP = 60
+CANDIDATES = 4
+BATCH = 256
+
+
+def _conv_transpose(x: np.ndarray, weight: np.ndarray, bias: np.ndarray, stride: int, padding: int, output_padding: int) -> np.ndarray:
+    """torch.nn.functional.conv_transpose1d for (B, Cin, L) input and (Cin, Cout, K) weight."""
+    batch, _, length = x.shape
+    kernel = weight.shape[2]
+    full = np.zeros((batch, weight.shape[1], (length - 1) * stride + kernel + output_padding), x.dtype)
+    for k in range(kernel):
+        full[:, :, k : k + (length - 1) * stride + 1 : stride] += np.einsum("bil,io->bol", x, weight[:, :, k], optimize=True)
+    return full[:, :, padding : full.shape[2] - padding] + bias[None, :, None]
+
+
+def _batch_norm(x: np.ndarray, tensors: dict, name: str) -> np.ndarray:
+    scale = tensors[f"{name}.weight"] / np.sqrt(tensors[f"{name}.running_var"] + 1e-5)
+    return (x - tensors[f"{name}.running_mean"][None, :, None]) * scale[None, :, None] + tensors[f"{name}.bias"][None, :, None]
+
+
+class NumpyGenerator:
+    """The generator of a checkpoint: __call__(noise (B, 100), labels (B,)) -> (B, 4, T) in [-1, 1]."""
+
+    def __init__(self, tensors: dict[str, np.ndarray], architecture: dict):
+        self.t = {k: v.astype(np.float32) for k, v in tensors.items()}
+        self.length = architecture["length"]
+        self.latent = architecture["latent"]
+        self.traits = 5 if architecture["condition"] == "joint" else 1
+
+    def _embed(self, labels: np.ndarray) -> np.ndarray:
+        total = 0
+        for index in range(self.traits):
+            bins = (labels // 3 ** (self.traits - 1 - index)) % 3
+            total = total + self.t[f"embedding.tables.{index}.weight"][bins]
+        return total
+
+    def __call__(self, noise: np.ndarray, labels: np.ndarray) -> np.ndarray:
+        t, quarter = self.t, self.length // 4
+        dense = lambda name, v: v @ t[f"{name}.weight"].T + t[f"{name}.bias"]  # noqa: E731
+        label = dense("label_dense", self._embed(np.asarray(labels))).reshape(-1, 4, quarter)
+        hidden = dense("noise_dense", noise.astype(np.float32))
+        hidden = np.where(hidden > 0, hidden, 0.2 * hidden).reshape(-1, 4, quarter)
+        h = np.concatenate([hidden, label], axis=1)
+        h = np.maximum(_batch_norm(_conv_transpose(h, t["deconv1.weight"], t["deconv1.bias"], 1, 7, 0), t, "norm1"), 0)
+        h = np.maximum(_batch_norm(_conv_transpose(h, t["deconv2.weight"], t["deconv2.bias"], 2, 7, 1), t, "norm2"), 0)
+        return np.tanh(_conv_transpose(h, t["deconv3.weight"], t["deconv3.bias"], 2, 7, 1))
+
+    def windows(self, noise: np.ndarray, labels: np.ndarray) -> np.ndarray:
+        """(W, T, 4) channels for (W, latent) noise, in batches."""
+        parts = [self(noise[i : i + BATCH], labels[i : i + BATCH]) for i in range(0, len(noise), BATCH)]
+        return np.concatenate(parts).transpose(0, 2, 1)
+
+
+def _seam_cost(tail: np.ndarray, heads: np.ndarray) -> np.ndarray:
+    """(candidates, OVERLAP) distance of each candidate's overlap frames to the track's tail."""
+    difference = heads[..., :3] - tail[None, :, :3]
+    blink_mismatch = (heads[..., 3] > 0) != (tail[None, :, 3] > 0)
+    return np.linalg.norm(difference, axis=-1) + 10.0 * blink_mismatch
+
+
+def generate_channels(generator: NumpyGenerator, labels_for_window, frames: int, seed: int) -> tuple[np.ndarray, list[int]]:
+    """(frames, 4) model channels of one seamless track, and the frame index of each seam.
+
+    ``labels_for_window(rng, count)`` gives the class labels of ``count`` windows.
+    """
+    rng = np.random.default_rng(seed)
+    length, half = generator.length, generator.latent // 2
+    usable = length - 2 * MARGIN
+    hop = usable - OVERLAP
+    seams = max(0, int(np.ceil((frames - usable) / hop)))
+    first_noise = rng.standard_normal((1, generator.latent))
+    fresh = rng.standard_normal((seams, CANDIDATES, generator.latent - half))
+    labels = labels_for_window(rng, 1 + seams * CANDIDATES)
+    first = generator.windows(first_noise, labels[:1])[0, MARGIN : length - MARGIN]
+    track, cuts, kept = [first], [], first_noise[0]
+    for seam in range(seams):
+        noise = np.concatenate([np.broadcast_to(kept[:half], (CANDIDATES, half)), fresh[seam]], axis=1)
+        candidates = generator.windows(noise, labels[1 + seam * CANDIDATES : 1 + (seam + 1) * CANDIDATES])[:, MARGIN : length - MARGIN]
+        tail = track[-1][-OVERLAP:]
+        cost = _seam_cost(tail, candidates[:, :OVERLAP])
+        best, cut = np.unravel_index(np.argmin(cost), cost.shape)
+        track[-1] = track[-1][: len(track[-1]) - OVERLAP + cut]
+        cuts.append(sum(len(part) for part in track))
+        track.append(candidates[best, cut:])
+        kept = noise[best]
+    return np.concatenate(track)[:frames], [c for c in cuts if c < frames]

@@ -1,0 +1,104 @@
+"""`gazeexport sample` with the shipped models: files, determinism, seams, bad input."""
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gan.generate import generate_channels
+from gan.sampling import SHIPPED, load_model, sample
+from gazeexport.cli import main
+from gazeexport.gaze import angles_to_directions, device_to_angles
+from gazeexport.track import read_track_csv
+from gazeexport.validate import validate_file
+
+
+def run(capsys, *args):
+    status = main(list(args))
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+def test_shipped_models_load():
+    for name in ("joint", "O", "C", "E", "A", "N"):
+        model = load_model(SHIPPED / name)
+        assert model.name == name and model.meta["architecture"]["classes"] == (243 if name == "joint" else 3)
+
+
+def test_default_outputs_in_current_folder(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    status, out, _ = run(capsys, "sample", "--ocean", "hmlhl", "--duration", "10s", "--seed", "3")
+    assert status == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["HMLHL_s3.csv", "HMLHL_s3.glb", "HMLHL_s3.usda"]
+    assert "wrote HMLHL_s3.glb" in out and "from the joint model" in out
+    track = read_track_csv(tmp_path / "HMLHL_s3.csv")
+    assert track.duration == pytest.approx(10.0) and np.all((track.x >= 0) & (track.x <= 1))
+    for name in ("HMLHL_s3.glb", "HMLHL_s3.usda"):
+        assert validate_file(tmp_path / name).count("error") == 0
+
+
+def test_same_seed_same_bytes(tmp_path, capsys):
+    for folder in ("a", "b"):
+        (tmp_path / folder).mkdir()
+        assert run(capsys, "sample", "--ocean", "LMHML", "--duration", "8s", "--seed", "11", "-o", str(tmp_path / folder / "g.glb"), "--format", "glb,usdc,csv")[0] == 0
+    for name in ("g.glb", "g.usdc", "g.csv"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+    assert run(capsys, "sample", "--ocean", "LMHML", "--duration", "8s", "--seed", "12", "-o", str(tmp_path / "c.csv"))[0] == 0
+    assert (tmp_path / "c.csv").read_bytes() != (tmp_path / "a" / "g.csv").read_bytes()
+
+
+def test_single_letter_uses_the_trait_model(tmp_path, capsys):
+    status, out, _ = run(capsys, "sample", "--ocean", "??h??", "--duration", "5s", "-o", str(tmp_path / "e.csv"))
+    assert status == 0 and "??H?? from the E model" in out
+    assert [p.name for p in tmp_path.iterdir()] == ["e.csv"]  # -o x.csv writes only the track
+
+
+def test_seams_are_invisible_over_ten_minutes():
+    model = load_model(SHIPPED / "joint")
+    channels, seams = generate_channels(model.generator, lambda rng, n: np.full(n, 140), 600 * 60, seed=0)
+    raw = model.normaliser.decode(channels)
+    directions = angles_to_directions(*device_to_angles(raw[:, 0], raw[:, 1]))
+    steps = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", directions[1:], directions[:-1]), -1, 1)))
+    at_seams = steps[np.array(seams) - 1]  # step from frame seam-1 to seam
+    elsewhere = np.delete(steps, np.array(seams) - 1)
+    assert len(seams) > 150 and at_seams.mean() <= 1.5 * elsewhere.mean()
+
+
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["--ocean", "HMLH"], "five letters"),
+        (["--ocean", "HMLHX"], "five letters"),
+        (["--ocean", ""], "five letters"),
+        (["--ocean", "HMLHL", "--duration", "0"], "more than 0 s"),
+        (["--ocean", "HMLHL", "--duration", "-5s"], "is not a length of time"),
+        (["--ocean", "HMLHL", "--duration", "soon"], "is not a length of time"),
+        (["--ocean", "HMLHL", "--duration", "100h"], "at most 7200 s"),
+        (["--ocean", "HMLHL", "--seed", "1.5"], "is not an integer"),
+        (["--ocean", "HMLHL", "--model", "/nonexistent/model"], "is missing"),
+    ],
+)
+def test_bad_input(tmp_path, capsys, args, expected):
+    status, _, err = run(capsys, "sample", *args, "-o", str(tmp_path / "g.glb"))
+    assert status == 2 and expected in err and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_corrupted_and_mismatched_checkpoints(tmp_path, capsys):
+    shutil.copy(SHIPPED / "E.json", tmp_path / "E.json")
+    (tmp_path / "E.safetensors").write_bytes(b"garbage that is no safetensors file")
+    status, _, err = run(capsys, "sample", "--ocean", "??H??", "--model", str(tmp_path / "E"), "-o", str(tmp_path / "g.csv"))
+    assert status == 2 and "unreadable" in err
+    shutil.copy(SHIPPED / "joint.safetensors", tmp_path / "E.safetensors")  # another model's weights
+    status, _, err = run(capsys, "sample", "--ocean", "??H??", "--model", str(tmp_path / "E"), "-o", str(tmp_path / "g.csv"))
+    assert status == 2 and "metadata does not match its weights" in err
+    status, _, err = run(capsys, "sample", "--ocean", "HMLHL", "--model", str(SHIPPED / "E"), "-o", str(tmp_path / "g.csv"))
+    assert status == 2 and "is the E model; code HMLHL needs the joint model" in err
+    assert not (tmp_path / "g.csv").exists()
+
+
+def test_sample_arrays_units():
+    arrays = sample(load_model(SHIPPED / "N"), 1, 3.0, seed=0)
+    assert arrays["time"][-1] == pytest.approx(3.0) and set(np.unique(arrays["blink"])) <= {0, 1}
+    assert np.all((arrays["pupil_mm"] > 1) & (arrays["pupil_mm"] < 10))
