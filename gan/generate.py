@@ -18,17 +18,25 @@ import numpy as np
 MARGIN = 30
 OVERLAP = 60
 CANDIDATES = 4
-BATCH = 256
+BATCH = 64
 
 
 def _conv_transpose(x: np.ndarray, weight: np.ndarray, bias: np.ndarray, stride: int, padding: int, output_padding: int) -> np.ndarray:
-    """torch.nn.functional.conv_transpose1d for (B, Cin, L) input and (Cin, Cout, K) weight."""
-    batch, _, length = x.shape
+    """torch.nn.functional.conv_transpose1d for (B, Cin, L) input and (Cin, Cout, K) weight.
+
+    As one matrix product: the input spread out by the stride, padded, cut into kernel-wide
+    windows and multiplied with the flipped kernel.
+    """
+    batch, channels, length = x.shape
     kernel = weight.shape[2]
-    full = np.zeros((batch, weight.shape[1], (length - 1) * stride + kernel + output_padding), x.dtype)
-    for k in range(kernel):
-        full[:, :, k : k + (length - 1) * stride + 1 : stride] += np.einsum("bil,io->bol", x, weight[:, :, k], optimize=True)
-    return full[:, :, padding : full.shape[2] - padding] + bias[None, :, None]
+    spread = np.zeros((batch, channels, (length - 1) * stride + 1), x.dtype)
+    spread[:, :, ::stride] = x
+    edge = kernel - 1 - padding
+    padded = np.pad(spread, ((0, 0), (0, 0), (edge, edge + output_padding)))
+    windows = np.lib.stride_tricks.sliding_window_view(padded, kernel, axis=2)  # (B, Cin, Lout, K)
+    columns = windows.transpose(0, 2, 1, 3).reshape(batch * windows.shape[2], channels * kernel)
+    flipped = weight[:, :, ::-1].transpose(0, 2, 1).reshape(channels * kernel, weight.shape[1])
+    return (columns @ flipped).reshape(batch, windows.shape[2], -1).transpose(0, 2, 1) + bias[None, :, None]
 
 
 def _batch_norm(x: np.ndarray, tensors: dict, name: str) -> np.ndarray:
