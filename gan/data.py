@@ -77,10 +77,10 @@ def load_recordings(root: Path) -> tuple[list[Recording], DataSummary]:
             continue
         try:
             participant_folder(root, participant)
-            track, report = read_participant(root, participant)
-        except InputError as error:
+        except InputError as error:  # files missing from this copy: skip and say so
             summary.skipped[participant] = str(error)
             continue
+        track, report = read_participant(root, participant)  # broken files (e.g. unequal rows) are an error
         features = np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1)
         long_loss = np.zeros(len(track), bool)
         for first, stop in _runs(report.lost):

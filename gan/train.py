@@ -88,7 +88,6 @@ def train(data: Path, config: TrainConfig, out: Path, progress: bool = True, log
     if config.epochs < 1:
         raise InputError(f"epochs must be at least 1, not {config.epochs}")
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(config.seed)
     torch.use_deterministic_algorithms(True)
     rng = np.random.default_rng(config.seed)
@@ -101,6 +100,7 @@ def train(data: Path, config: TrainConfig, out: Path, progress: bool = True, log
     normaliser = Normaliser.fit(raw)
     windows = torch.from_numpy(normaliser.encode(raw)).permute(0, 2, 1).contiguous()
     labels = torch.from_numpy(labels_for(bins, config.condition))
+    out.mkdir(parents=True, exist_ok=True)
     log(f"{len(raw)} windows of {config.length} frames (stride {config.stride}, {'strict' if config.strict else 'blink-aware'} filter)")
 
     generator = models.Generator(config.condition, config.length)
@@ -124,7 +124,7 @@ def train(data: Path, config: TrainConfig, out: Path, progress: bool = True, log
         log(f"resuming {config.condition} after epoch {start_epoch}")
 
     bce = torch.nn.BCEWithLogitsLoss()
-    steps = len(windows) // config.batch
+    steps = max(1, len(windows) // config.batch)  # whole batches; one partial batch for tiny data sets
     meta = {
         "architecture": {"model": "durupinar-cgan-1d", "condition": config.condition, "classes": classes(config.condition),
                          "length": config.length, "latent": models.LATENT, "embedding": models.EMBEDDING,

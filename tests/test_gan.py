@@ -127,3 +127,21 @@ def test_decoding_drops_closures_shorter_than_a_blink():
     channels[0, 20:24, 3] = 0.5  # 4 frames: a blink
     blink = normaliser.decode(channels)[0, :, 3]
     assert np.flatnonzero(blink).tolist() == [20, 21, 22, 23]
+
+
+def test_train_command_and_bad_data(hoppe, tmp_path, capsys):
+    from gazeexport.cli import main
+
+    assert main(["train", "--data", str(hoppe), "--condition", "E", "--epochs", "1", "--out", str(tmp_path / "m")]) == 0
+    out = capsys.readouterr().out
+    assert "used 2 participants: 0, 1" in out and "wrote" in out
+    tensors, meta = load_checkpoint(tmp_path / "m" / "E")
+    assert meta["architecture"]["condition"] == "E" and meta["config"]["epochs"] == 1
+    assert main(["train", "--data", str(tmp_path / "nowhere"), "--out", str(tmp_path / "x")]) == 2
+    broken = make_hoppe(tmp_path / "broken", {0: (1, 2, 3, 1, 2)})
+    events = broken / "data" / "Participant00" / "events.csv"
+    events.write_text("\n".join(events.read_text().splitlines()[:-10]) + "\n")
+    assert main(["train", "--data", str(broken), "--out", str(tmp_path / "y")]) == 2
+    err = capsys.readouterr().err
+    assert "is not a Hoppe data set folder" in err and "its files have 1500, 1500 and 1490 rows" in err
+    assert not (tmp_path / "y").exists()
