@@ -5,10 +5,12 @@ Generator: noise (100) -> dense -> (4, T/4), LeakyReLU; label embedding (50) -> 
 4 (stride 2), kernel 15, batch norm + ReLU between, tanh out: (4, T) channels x, y, pupil,
 blink closure, all in [-1, 1].
 Discriminator: label embedding -> dense T -> one extra input channel; two Conv1d of 128
-filters (kernel 15, stride 2, LeakyReLU 0.2, dropout 0.3); dense -> one logit. Our addition:
-the discriminator also sees the frame-to-frame differences of x, y and pupil (scaled by
+filters (kernel 15, stride 2, LeakyReLU 0.2, dropout 0.3); dense -> one logit. Our additions:
+the discriminator also sees the frame-to-frame differences of all four channels (scaled by
 ``MOTION_SCALE``), so frame-level jitter, which the paper's generator produces early on and
-which makes eyes shiver, is easy for it to tell from real gaze (median step 0.5 deg/frame).
+which makes eyes shiver, is easy for it to tell from real gaze (median step 0.5 deg/frame);
+and, as one more constant channel, the window's closed fraction (mean blink closure, scaled
+likewise): a window that never blinks, or blinks too often for its label, stands out.
 
 Label embedding: a trait model embeds its 3 bins (3 x 50). The joint model's label is the
 class 0..242, embedded as the sum of one 3 x 50 embedding per trait: the paper's 243-row
@@ -71,7 +73,7 @@ class Discriminator(nn.Module):
         self.length = length
         self.embedding = LabelEmbedding(condition)
         self.label_dense = nn.Linear(EMBEDDING, length)
-        self.conv1 = wrap(nn.Conv1d(CHANNELS + 3 + 1, 128, KERNEL, stride=2, padding=7))
+        self.conv1 = wrap(nn.Conv1d(2 * CHANNELS + 2, 128, KERNEL, stride=2, padding=7))
         self.conv2 = wrap(nn.Conv1d(128, 128, KERNEL, stride=2, padding=7))
         self.dropout = nn.Dropout(0.3)
         self.out = wrap(nn.Linear(128 * (length // 4), 1))
@@ -79,7 +81,8 @@ class Discriminator(nn.Module):
     def forward(self, windows: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
         """(B, 4, T) windows, (B,) labels -> (B,) logits (real > 0)."""
         label = self.label_dense(self.embedding(labels)).view(-1, 1, self.length)
-        motion = MOTION_SCALE * nn.functional.pad(torch.diff(windows[:, :3], dim=2), (1, 0))
-        h = self.dropout(nn.functional.leaky_relu(self.conv1(torch.cat([windows, motion, label], dim=1)), 0.2))
+        motion = MOTION_SCALE * nn.functional.pad(torch.diff(windows, dim=2), (1, 0))
+        closed = MOTION_SCALE * ((windows[:, 3:] + 1) / 2).mean(dim=2, keepdim=True).expand(-1, -1, self.length)
+        h = self.dropout(nn.functional.leaky_relu(self.conv1(torch.cat([windows, motion, closed, label], dim=1)), 0.2))
         h = self.dropout(nn.functional.leaky_relu(self.conv2(h), 0.2))
         return self.out(h.flatten(1)).squeeze(1)
