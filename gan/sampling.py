@@ -1,5 +1,7 @@
 """Load a trained generator (numpy, no torch) and sample a seamless track of any length.
 
+Gaze and pupil come from the generator; blinks from the checkpoint's blink model (gan.blinks).
+
 Shipped checkpoints live in ``gan/weights``: ``joint`` and one per trait (``O`` ... ``N``).
 Tracks are at the data's 60 Hz; durations above ``MAX_DURATION_S`` are refused (memory and
 time grow linearly: split longer clips).
@@ -14,6 +16,7 @@ import numpy as np
 
 from gazeexport.errors import InputError
 
+from . import blinks
 from .checkpoint import load_checkpoint
 from .data import Normaliser
 from .generate import NumpyGenerator, generate_channels
@@ -41,6 +44,7 @@ def load_model(path: Path) -> Model:
     try:
         architecture = meta["architecture"]
         normaliser = Normaliser(**meta["normaliser"])
+        blinks.rate(meta["blinks"], 0)
         generator = NumpyGenerator(tensors, architecture)
         generator(np.zeros((1, architecture["latent"]), np.float32), np.zeros(1, np.int64))
     except (KeyError, TypeError, ValueError, IndexError) as error:
@@ -58,5 +62,5 @@ def sample(model: Model, label: int, duration_s: float, seed: int) -> dict[str, 
     frames = int(round(duration_s * RATE_HZ)) + 1
     channels, _ = generate_channels(model.generator, lambda rng, n: np.full(n, label), frames, seed)
     raw = model.normaliser.decode(channels)
-    return {"time": np.arange(frames) / RATE_HZ, "x": raw[:, 0], "y": raw[:, 1], "pupil_mm": raw[:, 2],
-            "blink": raw[:, 3].astype(np.uint8)}
+    blink = blinks.sample(model.meta["blinks"], label, frames, np.random.default_rng([seed, 1]))
+    return {"time": np.arange(frames) / RATE_HZ, "x": raw[:, 0], "y": raw[:, 1], "pupil_mm": raw[:, 2], "blink": blink}

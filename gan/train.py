@@ -5,6 +5,8 @@ spectral norm in the discriminator (both common GAN stabilisers). Adam 1e-4, bet
 batch 64, as the paper. Deterministic for a seed: torch and numpy are seeded, torch runs
 deterministic algorithms, and resuming restores every RNG state.
 
+The blink path is gan.blinks' renewal model, fitted here and stored in the metadata.
+
 Files in ``out``: ``CONDITION.safetensors`` + ``.json`` (the generator and its metadata: what
 sampling loads) and ``CONDITION.state.safetensors`` + ``.json`` (discriminator, optimisers, RNG
 states: what resume loads), both written every ``checkpoint_every`` epochs and at the end.
@@ -22,7 +24,7 @@ from tqdm import tqdm
 
 from gazeexport.errors import InputError
 
-from . import models
+from . import blinks, models
 from .checkpoint import load_checkpoint, save_checkpoint
 from .data import Normaliser, labels_for, load_recordings, make_windows
 from .labels import JOINT_CLASSES, TRAITS
@@ -134,6 +136,7 @@ def train(data: Path, config: TrainConfig, out: Path, progress: bool = True, log
                    "joint": "class = sum(bin[i] * 3 ** (4 - i)) over O, C, E, A, N"},
         "data": {"used": summary.used, "skipped": {str(k): v for k, v in summary.skipped.items()}, "windows": summary.windows,
                  "per_bin": per_bin_stats(raw, bins), "class_windows": class_windows(bins)},
+        "blinks": blinks.fit(recordings, raw, bins, config.condition),
         "config": asdict(config),
         "git_revision": git_revision(),
     }
@@ -163,4 +166,7 @@ def train(data: Path, config: TrainConfig, out: Path, progress: bool = True, log
                      **_optimizer_tensors(optimizer_d, "od."), "rng.torch": torch.get_rng_state().numpy()}
             save_checkpoint(state_stem, state, {"config": asdict(config), "epochs_done": done, "numpy_rng": rng.bit_generator.state})
             log(f"epoch {done}: loss D {loss_d.item():.3f}, G {loss_g.item():.3f}; saved {stem}.safetensors")
+    if start_epoch >= config.epochs:  # a finished run: refresh its metadata with this code's
+        save_checkpoint(stem, _tensors(generator, ""), {**meta, "epochs_done": start_epoch})
+        log(f"{config.condition} was already trained for {start_epoch} epochs; rewrote {stem}.json")
     return stem

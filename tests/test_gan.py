@@ -145,3 +145,20 @@ def test_train_command_and_bad_data(hoppe, tmp_path, capsys):
     err = capsys.readouterr().err
     assert "is not a Hoppe data set folder" in err and "its files have 1500, 1500 and 1490 rows" in err
     assert not (tmp_path / "y").exists()
+
+
+def test_blink_model_follows_the_data(hoppe):
+    from gan import blinks
+    from gan.stats import blinks_per_minute
+
+    recordings, _ = load_recordings(hoppe)
+    windows, bins, _ = make_windows(recordings)
+    for condition, label in (("N", 0), ("joint", labels_for(bins, "joint")[0])):
+        model = blinks.fit(recordings, windows, bins, condition)
+        rng = np.random.default_rng(0)
+        flags = np.stack([blinks.sample(model, int(label), 300, rng) for _ in range(2000)])
+        real = blinks_per_minute(windows[labels_for(bins, condition) == label, :, 3])
+        assert blinks_per_minute(flags) == pytest.approx(real, rel=0.1)  # 20 per minute here
+        starts = np.flatnonzero(np.diff(flags[0].astype(int)) == 1)
+        assert np.all(np.diff(starts) > 6)  # blinks never overlap
+    assert blinks.sample(model, 0, 100, np.random.default_rng(5)).tolist() == blinks.sample(model, 0, 100, np.random.default_rng(5)).tolist()

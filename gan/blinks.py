@@ -1,0 +1,109 @@
+"""The blink path: a personality-conditioned renewal process fitted to the data.
+
+Why not the generator's blink channel: under our CPU training budget the adversarial blink
+channel either blinked alike for every bin or collapsed to never closing (measured: no
+closed frame in 500 windows after 10 epochs), the paper's own failure. Blinks are instead
+drawn from a model whose per-bin rates follow the data by construction:
+
+- rate (blinks/min): a trait model's bin uses the training windows' rate for that bin; the
+  joint model uses a Poisson log-linear model, log rate = b + sum over traits of w[trait, bin],
+  fitted to the training windows (ridge 1e-2), so all 243 codes get a rate;
+- onset-to-onset intervals: the blink's duration plus 100 ms plus a gamma-distributed wait,
+  its shape fitted to the recordings' inter-blink intervals (1 / CV^2), its mean set so the
+  intervals average 60 / rate seconds; the process starts a minute before frame 0 (stationary);
+- durations: drawn from the recordings' blink durations (frames at 60 Hz).
+Parameters live in the checkpoint metadata ("blinks").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .labels import TRAITS, class_bins
+from .stats import blinks_per_minute
+
+RATE_HZ = 60.0
+RIDGE = 1e-2
+BURN_IN_S = 60.0
+REFRACTORY_S = 0.1
+
+
+def _runs(flags: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    edges = np.diff(np.concatenate([[0], flags.astype(np.int8), [0]]))
+    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+
+
+def _design(bins: np.ndarray) -> np.ndarray:
+    """(n, 1 + 15): an intercept and one column per trait and bin."""
+    columns = [np.ones(len(bins))]
+    for index in range(len(TRAITS)):
+        columns += [(bins[:, index] == b).astype(float) for b in range(3)]
+    return np.stack(columns, axis=1)
+
+
+def fit(recordings, windows: np.ndarray, bins: np.ndarray, condition: str) -> dict:
+    """Blink model parameters from the recordings (intervals, durations) and training windows (rates)."""
+    intervals, durations = [], []
+    for recording in recordings:
+        starts, stops = _runs(recording.features[:, 3] > 0.5)
+        durations += (stops - starts).tolist()
+        gaps = np.diff(starts)
+        broken = np.array([recording.excluded[a:b].any() for a, b in zip(starts[:-1], starts[1:])], bool)
+        intervals += (gaps[~broken] / RATE_HZ).tolist()
+    intervals = np.array(intervals)
+    shape = float(np.clip(intervals.mean() ** 2 / max(intervals.var(), 1e-9), 0.2, 50.0))  # 1 / CV^2, bounded
+    onsets = (windows[:, 0, 3] > 0.5) + np.sum((windows[:, 1:, 3] > 0.5) & (windows[:, :-1, 3] <= 0.5), axis=1)
+    minutes = windows.shape[1] / RATE_HZ / 60.0
+    model = {"interval_shape": round(shape, 4), "durations_frames": np.bincount(durations).tolist()}
+    if condition == "joint":
+        model["log_rate"] = _poisson_fit(_design(bins), onsets, minutes).round(6).tolist()
+    else:
+        column = bins[:, TRAITS.index(condition)]
+        model["rate_per_bin"] = [round(blinks_per_minute(windows[column == b, :, 3]), 4) if np.any(column == b) else None
+                                 for b in range(3)]
+    return model
+
+
+def _poisson_fit(design: np.ndarray, counts: np.ndarray, exposure: float) -> np.ndarray:
+    """Newton's method for log(rate per minute) = design @ w with a small ridge."""
+    weights = np.zeros(design.shape[1])
+    weights[0] = np.log(max(counts.mean() / exposure, 1e-3))
+    for _ in range(50):
+        expected = exposure * np.exp(design @ weights)
+        gradient = design.T @ (counts - expected) - RIDGE * weights
+        hessian = design.T @ (design * expected[:, None]) + RIDGE * np.eye(len(weights))
+        step = np.linalg.solve(hessian, gradient)
+        weights += step
+        if np.abs(step).max() < 1e-10:
+            break
+    return weights
+
+
+def rate(model: dict, label: int) -> float:
+    """Blinks per minute for a class label (joint class or a trait bin)."""
+    if "log_rate" in model:
+        bins = np.array([class_bins(label)])
+        return float(np.exp(_design(bins) @ np.array(model["log_rate"]))[0])
+    value = model["rate_per_bin"][label]
+    return float(value) if value is not None else float(np.nanmean([v for v in model["rate_per_bin"] if v is not None]))
+
+
+def sample(model: dict, label: int, frames: int, rng: np.random.Generator) -> np.ndarray:
+    """(frames,) 0/1 blink flags at 60 Hz, stationary from the first frame."""
+    mean_interval = 60.0 / max(rate(model, label), 1e-3)
+    shape = model["interval_shape"]
+    histogram = np.array(model["durations_frames"], float)
+    span = frames / RATE_HZ + BURN_IN_S
+    count = int(span / mean_interval * 2 + 10 * (1 + 1 / shape))
+    lengths = rng.choice(len(histogram), size=count, p=histogram / histogram.sum())
+    refractory = lengths / RATE_HZ + REFRACTORY_S  # a blink ends (and the lid rests) before the next starts
+    mean_refractory = np.dot(np.arange(len(histogram)), histogram) / histogram.sum() / RATE_HZ + REFRACTORY_S
+    free = max(mean_interval - mean_refractory, 0.05)  # so the mean interval stays 60 / rate
+    intervals = refractory + rng.gamma(shape, free / shape, count)
+    onsets = np.cumsum(intervals) - BURN_IN_S  # begun a minute earlier: stationary at frame 0
+    flags = np.zeros(frames, np.uint8)
+    for onset, length in zip(np.round(onsets * RATE_HZ).astype(int), lengths):
+        if onset >= frames:
+            break
+        flags[max(onset, 0) : max(onset + length, 0)] = 1
+    return flags
