@@ -1,7 +1,8 @@
 """Evidence that the models learned personality: per trait and bin, synthetic vs real.
 
 Usage: python benchmarks/personality_evidence.py [--models gan/weights] [--windows 1000] [--seed 0]
-For each trait, its model generates ``--windows`` windows (300 frames, 5 s) per bin; the joint
+For each trait, its model generates ``--windows`` windows (300 frames, 5 s; gaze and pupil from
+the generator, blinks from the blink model) per bin; the joint
 model generates the same number per bin with the other traits drawn from the training
 windows' codes. Printed as a markdown table next to the real training windows' statistics
 (stored in each checkpoint's metadata): blink rate (blinks/min), mean x, mean y, mean pupil (mm).
@@ -13,13 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from gan.labels import BIN_LETTERS, TRAITS, class_bins
-from gan.sampling import SHIPPED, load_model
+from gan.sampling import SHIPPED, load_model, sample_windows
 from gan.stats import window_stats
-
-
-def synthetic(model, labels, rng):
-    noise = rng.standard_normal((len(labels), model.generator.latent)).astype(np.float32)
-    return model.normaliser.decode(model.generator.windows(noise, np.asarray(labels)))
 
 
 def main() -> None:
@@ -41,10 +37,10 @@ def main() -> None:
             real = model.meta["data"]["per_bin"][trait].get(letter)
             if real is None:
                 continue
-            ours = window_stats(synthetic(model, np.full(args.windows, b), rng))
+            ours = window_stats(sample_windows(model, np.full(args.windows, b), rng))
             agree = np.array([class_bins(c)[index] == b for c in classes])
             drawn = rng.choice(classes[agree], size=args.windows, p=weights[agree] / weights[agree].sum())
-            theirs = window_stats(synthetic(joint, drawn, rng))
+            theirs = window_stats(sample_windows(joint, drawn, rng))
             cells = [f"{real[k]:.2f} | {ours[k]:.2f} | {theirs[k]:.2f}" if k != "blinks_per_min" else
                      f"{real[k]:.1f} | {ours[k]:.1f} | {theirs[k]:.1f}" for k in ("blinks_per_min", "mean_x", "mean_y", "mean_pupil_mm")]
             print(f"| {trait} | {letter} | " + " | ".join(cells) + " |")

@@ -7,8 +7,10 @@ Long tracks: windows of T frames are generated with the paper's latent continuit
 window keeps the first half of the previous window's noise), their first and last
 ``MARGIN`` frames are dropped, and consecutive windows overlap by ``OVERLAP`` frames. At each
 seam, ``CANDIDATES`` next windows are drawn and the one and cut frame inside the overlap where
-it comes closest to the track so far (x, y, pupil; a blink mismatch costs extra) are kept:
-a hard cut, no blending, so saccades stay sharp.
+it comes closest to the track so far (x, y, pupil) are kept; the new window is then
+inertialized: shifted by the two windows' mean difference over the ``MATCH`` frames around
+the cut (so it goes on where the old one would have, jitter averaged out), the shift fading
+out over ``SETTLE`` frames (0.5 s). Nothing is blurred: every frame keeps its own motion.
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ import numpy as np
 MARGIN = 30
 OVERLAP = 60
 CANDIDATES = 4
+SETTLE = 30
+MATCH = 9
 BATCH = 64
 
 
@@ -77,11 +81,19 @@ class NumpyGenerator:
         return np.concatenate(parts).transpose(0, 2, 1)
 
 
+def _inertialize(part: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """Shift the new window's x, y, pupil by ``offset`` at its first frame, fading out over
+    ``SETTLE`` frames (smoothstep): its own motion (saccades, jitter) is kept intact."""
+    fade = 1.0 - np.clip(np.arange(len(part)) / SETTLE, 0.0, 1.0)
+    fade = fade * fade * (3.0 - 2.0 * fade)
+    shifted = part.copy()
+    shifted[:, :3] += fade[:, None] * offset[None, :]
+    return shifted
+
+
 def _seam_cost(tail: np.ndarray, heads: np.ndarray) -> np.ndarray:
-    """(candidates, OVERLAP) distance of each candidate's overlap frames to the track's tail."""
-    difference = heads[..., :3] - tail[None, :, :3]
-    blink_mismatch = (heads[..., 3] > 0) != (tail[None, :, 3] > 0)
-    return np.linalg.norm(difference, axis=-1) + 10.0 * blink_mismatch
+    """(candidates, OVERLAP) distance (x, y, pupil channels) of each candidate's overlap frames to the track's tail."""
+    return np.linalg.norm(heads[..., :3] - tail[None, :, :3], axis=-1)
 
 
 def generate_channels(generator: NumpyGenerator, labels_for_window, frames: int, seed: int) -> tuple[np.ndarray, list[int]]:
@@ -105,8 +117,10 @@ def generate_channels(generator: NumpyGenerator, labels_for_window, frames: int,
         tail = track[-1][-OVERLAP:]
         cost = _seam_cost(tail, candidates[:, :OVERLAP])
         best, cut = np.unravel_index(np.argmin(cost), cost.shape)
+        near = slice(max(cut - MATCH // 2, 0), min(cut + MATCH // 2 + 1, OVERLAP))
+        offset = (tail[near, :3] - candidates[best, near, :3]).mean(axis=0)  # jitter averaged out
         track[-1] = track[-1][: len(track[-1]) - OVERLAP + cut]
         cuts.append(sum(len(part) for part in track))
-        track.append(candidates[best, cut:])
+        track.append(_inertialize(candidates[best, cut:], offset))
         kept = noise[best]
     return np.concatenate(track)[:frames], [c for c in cuts if c < frames]

@@ -64,3 +64,11 @@ def sample(model: Model, label: int, duration_s: float, seed: int) -> dict[str, 
     raw = model.normaliser.decode(channels)
     blink = blinks.sample(model.meta["blinks"], label, frames, np.random.default_rng([seed, 1]))
     return {"time": np.arange(frames) / RATE_HZ, "x": raw[:, 0], "y": raw[:, 1], "pupil_mm": raw[:, 2], "blink": blink}
+
+
+def sample_windows(model: Model, labels: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """(W, T, 4) raw windows (x, y, pupil_mm, blink) for class labels: what the evidence compares."""
+    noise = rng.standard_normal((len(labels), model.generator.latent)).astype(np.float32)
+    raw = model.normaliser.decode(model.generator.windows(noise, np.asarray(labels)))
+    raw[..., 3] = [blinks.sample(model.meta["blinks"], int(label), raw.shape[1], rng) for label in labels]
+    return raw
