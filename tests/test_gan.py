@@ -9,7 +9,7 @@ import pytest
 from conftest import make_hoppe
 from gan.checkpoint import load_checkpoint, save_checkpoint
 from gan.data import Normaliser, labels_for, load_recordings, make_windows
-from gan.generate import MARGIN, NumpyGenerator, generate_channels
+from gan.generate import MARGIN, SETTLE, NumpyGenerator, generate_channels
 from gazeexport.errors import InputError
 
 torch = pytest.importorskip("torch")
@@ -99,7 +99,7 @@ def test_training_is_deterministic_and_resumes(hoppe, tmp_path):
 
 
 class StepGenerator:
-    """A stand-in generator whose windows hold a constant gaze per window (so seams are visible)."""
+    """A stand-in generator whose windows hold a constant gaze per window (so any seam would show)."""
 
     length, latent = 300, 100
 
@@ -116,7 +116,9 @@ def test_generation_length_seams_and_determinism():
     again, _ = generate_channels(StepGenerator(), lambda rng, n: np.zeros(n, int), frames, seed=4)
     assert channels.shape == (frames, 4) and np.array_equal(channels, again)
     steps = np.abs(np.diff(channels[:, 0]))
-    assert set(np.flatnonzero(steps > 0) + 1) <= set(seams)  # changes happen only at seams
+    settling = {seam + k for seam in seams for k in range(SETTLE)}
+    assert set(np.flatnonzero(steps > 1e-9) + 1) <= settling  # the gaze moves only as a window settles in
+    assert steps.max() < 1.6 * 2 / SETTLE  # levels lie in [-1, 1]: no jump, a fade over SETTLE frames
     assert len(seams) == int(np.ceil((frames - (300 - 2 * MARGIN)) / 180))
 
 
