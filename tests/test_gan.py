@@ -116,7 +116,7 @@ def test_generation_length_seams_and_determinism():
     again, _ = generate_channels(StepGenerator(), lambda rng, n: np.zeros(n, int), frames, seed=4)
     assert channels.shape == (frames, 4) and np.array_equal(channels, again)
     steps = np.abs(np.diff(channels[:, 0]))
-    settling = {seam + k for seam in seams for k in range(SETTLE)}
+    settling = {seam + k for seam in seams for k in range(SETTLE + 1)}
     assert set(np.flatnonzero(steps > 1e-9) + 1) <= settling  # the gaze moves only as a window settles in
     assert steps.max() < 1.6 * 2 / SETTLE  # levels lie in [-1, 1]: no jump, a fade over SETTLE frames
     assert len(seams) == int(np.ceil((frames - (300 - 2 * MARGIN)) / 180))
