@@ -36,3 +36,9 @@ def test_usd_anim_layer_example(tmp_path):
     assert shot.GetAttributeAtPath(attribute).Get(frame) == gaze.GetAttributeAtPath(attribute).Get(frame)
     assert shot.GetAttributeAtPath(attribute).Get(frame) != Usd.Stage.Open(str(tmp_path / "character.usdc")).GetAttributeAtPath(attribute).Get(frame)
     assert UsdSkel.Root(shot.GetPrimAtPath("/Character")) and validate_file(tmp_path / "shot.usda").ok
+
+
+def test_sample_api_example(tmp_path):
+    result = subprocess.run([sys.executable, str(REPO / "examples" / "sample_api.py"), "clip.glb"], cwd=tmp_path, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert validate_file(tmp_path / "clip.glb").count("error") == 0
