@@ -4,20 +4,20 @@ The numpy forward pass reproduces ``gan.models.Generator`` in evaluation mode (b
 its running statistics) from the checkpoint's tensors; tests hold it equal to torch's.
 
 Long tracks: windows of T frames are generated with the paper's latent continuity (each
-window keeps the first half of the previous window's noise), their first and last
-``MARGIN`` frames are dropped, and consecutive windows overlap by ``OVERLAP`` frames. At each
+window's noise begins with the second half of the previous window's), their first and last
+``MARGIN`` frames (1.5 s, where the generator jitters most) are dropped, and consecutive
+windows overlap by ``OVERLAP`` frames. At each
 seam, ``CANDIDATES`` next windows are drawn and the one and cut frame inside the overlap where
-it comes closest to the track so far (x, y, pupil) are kept; the new window is then
-inertialized: shifted by the two windows' mean difference over the ``MATCH`` frames around
-the cut (so it goes on where the old one would have, jitter averaged out), the shift fading
-out over ``SETTLE`` frames (0.5 s). Nothing is blurred: every frame keeps its own motion.
+its trajectory (x, y, pupil, jitter averaged out over ``MATCH`` frames) comes closest to the
+track's are kept; the new window is then inertialized: shifted by the remaining difference
+there, the shift fading out over ``SETTLE`` frames (0.5 s). Nothing is blurred: every frame keeps its own motion.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-MARGIN = 30
+MARGIN = 90
 OVERLAP = 60
 CANDIDATES = 4
 SETTLE = 30
@@ -91,9 +91,11 @@ def _inertialize(part: np.ndarray, offset: np.ndarray) -> np.ndarray:
     return shifted
 
 
-def _seam_cost(tail: np.ndarray, heads: np.ndarray) -> np.ndarray:
-    """(candidates, OVERLAP) distance (x, y, pupil channels) of each candidate's overlap frames to the track's tail."""
-    return np.linalg.norm(heads[..., :3] - tail[None, :, :3], axis=-1)
+def _smooth(frames: np.ndarray) -> np.ndarray:
+    """Moving mean over ``MATCH`` frames along axis -2 (edges repeated): the trajectory without jitter."""
+    pad = [(0, 0)] * (frames.ndim - 2) + [(MATCH // 2, MATCH // 2), (0, 0)]
+    padded = np.pad(frames, pad, mode="edge")
+    return np.lib.stride_tricks.sliding_window_view(padded, MATCH, axis=-2).mean(axis=-1)
 
 
 def generate_channels(generator: NumpyGenerator, labels_for_window, frames: int, seed: int) -> tuple[np.ndarray, list[int]]:
@@ -112,13 +114,12 @@ def generate_channels(generator: NumpyGenerator, labels_for_window, frames: int,
     first = generator.windows(first_noise, labels[:1])[0, MARGIN : length - MARGIN]
     track, cuts, kept = [first], [], first_noise[0]
     for seam in range(seams):
-        noise = np.concatenate([np.broadcast_to(kept[:half], (CANDIDATES, half)), fresh[seam]], axis=1)
+        noise = np.concatenate([np.broadcast_to(kept[generator.latent - half :], (CANDIDATES, half)), fresh[seam]], axis=1)
         candidates = generator.windows(noise, labels[1 + seam * CANDIDATES : 1 + (seam + 1) * CANDIDATES])[:, MARGIN : length - MARGIN]
-        tail = track[-1][-OVERLAP:]
-        cost = _seam_cost(tail, candidates[:, :OVERLAP])
-        best, cut = np.unravel_index(np.argmin(cost), cost.shape)
-        near = slice(max(cut - MATCH // 2, 0), min(cut + MATCH // 2 + 1, OVERLAP))
-        offset = (tail[near, :3] - candidates[best, near, :3]).mean(axis=0)  # jitter averaged out
+        tail = _smooth(track[-1][-OVERLAP:, :3])
+        gaps = tail[None] - _smooth(candidates[:, :OVERLAP, :3])
+        best, cut = np.unravel_index(np.argmin(np.linalg.norm(gaps, axis=-1)), gaps.shape[:2])
+        offset = gaps[best, cut]
         track[-1] = track[-1][: len(track[-1]) - OVERLAP + cut]
         cuts.append(sum(len(part) for part in track))
         track.append(_inertialize(candidates[best, cut:], offset))

@@ -9,7 +9,7 @@ import pytest
 from conftest import make_hoppe
 from gan.checkpoint import load_checkpoint, save_checkpoint
 from gan.data import Normaliser, labels_for, load_recordings, make_windows
-from gan.generate import MARGIN, SETTLE, NumpyGenerator, generate_channels
+from gan.generate import MARGIN, OVERLAP, SETTLE, NumpyGenerator, generate_channels
 from gazeexport.errors import InputError
 
 torch = pytest.importorskip("torch")
@@ -119,7 +119,7 @@ def test_generation_length_seams_and_determinism():
     settling = {seam + k for seam in seams for k in range(SETTLE + 1)}
     assert set(np.flatnonzero(steps > 1e-9) + 1) <= settling  # the gaze moves only as a window settles in
     assert steps.max() < 1.6 * 2 / SETTLE  # levels lie in [-1, 1]: no jump, a fade over SETTLE frames
-    assert len(seams) == int(np.ceil((frames - (300 - 2 * MARGIN)) / 180))
+    assert len(seams) == int(np.ceil((frames - (300 - 2 * MARGIN)) / (300 - 2 * MARGIN - OVERLAP)))
 
 
 def test_decoding_drops_closures_shorter_than_a_blink():
