@@ -5,7 +5,8 @@ For each trait, its model generates ``--windows`` windows (300 frames, 5 s; gaze
 the generator, blinks from the blink model) per bin; the joint
 model generates the same number per bin with the other traits drawn from the training
 windows' codes. Printed as a markdown table next to the real training windows' statistics
-(stored in each checkpoint's metadata): blink rate (blinks/min), mean x, mean y, mean pupil (mm).
+(stored in each checkpoint's metadata): blink rate (blinks/min), mean x, mean y, mean pupil (mm);
+then the joint model's median frame-to-frame gaze step, raw and after the animation's filter.
 """
 
 import argparse
@@ -16,6 +17,20 @@ import numpy as np
 from gan.labels import BIN_LETTERS, TRAITS, class_bins
 from gan.sampling import SHIPPED, load_model, sample_windows
 from gan.stats import window_stats
+from gazeexport.filter import filter_gaze
+from gazeexport.gaze import angles_to_directions, device_to_angles
+
+
+def median_step_deg(windows: np.ndarray, filtered: bool) -> float:
+    """Median frame-to-frame gaze step (degrees) over (W, T, 4) raw windows, optionally after gazeexport.filter."""
+    steps = []
+    for window in windows:
+        yaw, pitch = device_to_angles(window[:, 0], window[:, 1])
+        if filtered:
+            yaw, pitch = filter_gaze(yaw, pitch, 60.0)
+        d = angles_to_directions(yaw, pitch)
+        steps.append(np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", d[1:], d[:-1]), -1, 1))))
+    return float(np.median(np.concatenate(steps)))
 
 
 def main() -> None:
@@ -44,6 +59,10 @@ def main() -> None:
             cells = [f"{real[k]:.2f} | {ours[k]:.2f} | {theirs[k]:.2f}" if k != "blinks_per_min" else
                      f"{real[k]:.1f} | {ours[k]:.1f} | {theirs[k]:.1f}" for k in ("blinks_per_min", "mean_x", "mean_y", "mean_pupil_mm")]
             print(f"| {trait} | {letter} | " + " | ".join(cells) + " |")
+    drawn = rng.choice(classes, size=args.windows, p=weights / weights.sum())
+    ours = sample_windows(joint, drawn, rng)
+    print(f"\nmedian gaze step, joint model over {args.windows} windows: {median_step_deg(ours, False):.2f} deg/frame raw, "
+          f"{median_step_deg(ours, True):.2f} after gazeexport's filter (the animation's default)")
 
 
 if __name__ == "__main__":

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from gazeexport.runs import runs
+
 from .labels import TRAITS, class_bins
 from .stats import blinks_per_minute
 
@@ -26,11 +28,6 @@ RATE_HZ = 60.0
 RIDGE = 1e-2
 BURN_IN_S = 60.0
 REFRACTORY_S = 0.1
-
-
-def _runs(flags: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    edges = np.diff(np.concatenate([[0], flags.astype(np.int8), [0]]))
-    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
 
 
 def _design(bins: np.ndarray) -> np.ndarray:
@@ -45,7 +42,7 @@ def fit(recordings, windows: np.ndarray, bins: np.ndarray, condition: str) -> di
     """Blink model parameters from the recordings (intervals, durations) and training windows (rates)."""
     intervals, durations = [], []
     for recording in recordings:
-        starts, stops = _runs(recording.features[:, 3] > 0.5)
+        starts, stops = runs(recording.features[:, 3] > 0.5)
         durations += (stops - starts).tolist()
         gaps = np.diff(starts)
         broken = np.array([recording.excluded[a:b].any() for a, b in zip(starts[:-1], starts[1:])], bool)

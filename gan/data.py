@@ -24,6 +24,7 @@ import numpy as np
 
 from gazeexport.errors import InputError
 from gazeexport.hoppe import participant_folder, read_participant
+from gazeexport.runs import runs
 
 from .labels import file_bins_to_ocean, joint_class
 
@@ -83,7 +84,7 @@ def load_recordings(root: Path) -> tuple[list[Recording], DataSummary]:
         track, report = read_participant(root, participant)  # broken files (e.g. unequal rows) are an error
         features = np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1)
         long_loss = np.zeros(len(track), bool)
-        for first, stop in _runs(report.lost):
+        for first, stop in zip(*runs(report.lost)):
             if stop - first > MAX_BRIDGED_S * RATE_HZ:
                 long_loss[first:stop] = True
         recordings.append(Recording(participant, bins[participant], features, long_loss, report.strict_invalid))
@@ -91,11 +92,6 @@ def load_recordings(root: Path) -> tuple[list[Recording], DataSummary]:
     if not recordings:
         raise InputError(f"no usable participant in {root}")
     return recordings, summary
-
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
 
 
 def make_windows(recordings: list[Recording], length: int = 300, stride: int = 60, strict: bool = False):

@@ -10,15 +10,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from .runs import runs
+
 CLOSE_S = 0.09
 OPEN_S = 0.20
 
 
 def blink_runs(time: np.ndarray, blink: np.ndarray) -> np.ndarray:
     """(B, 2) start and end times (s) of each run of blink == 1."""
-    flag = np.asarray(blink).astype(bool)
-    edges = np.diff(np.concatenate([[False], flag, [False]]).astype(np.int8))
-    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    starts, stops = runs(np.asarray(blink).astype(bool))
     ends = np.asarray(time)[np.minimum(stops, len(time) - 1)]
     return np.stack([np.asarray(time)[starts], ends], axis=-1).reshape(-1, 2)
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .runs import runs
 from .track import PUPIL_RANGE_MM, GazeTrack
 
 BLINK_S = (0.05, 0.5)
@@ -97,7 +98,7 @@ def clean(time, x, y, pupils_mm, events) -> tuple[GazeTrack, CleaningReport]:
     valid = in_range & (pupil >= low) & (pupil <= high)
     blink = np.zeros(len(time), np.uint8)
     report = CleaningReport(samples=len(time), strict_invalid=~in_range | (pupils_mm == 0).any(axis=1))
-    for first, stop in _runs(events == "Blink"):
+    for first, stop in zip(*runs(events == "Blink")):
         length = time[min(stop, len(time) - 1)] - time[first]
         if BLINK_S[0] <= length <= BLINK_S[1]:
             blink[first:stop] = 1
@@ -106,7 +107,7 @@ def clean(time, x, y, pupils_mm, events) -> tuple[GazeTrack, CleaningReport]:
     if valid.sum() < 2:
         raise InputError("the recording has fewer than two valid samples in the requested time range")
     report.lost = ~valid & (blink == 0)
-    for first, stop in _runs(report.lost):
+    for first, stop in zip(*runs(report.lost)):
         report.lost_samples += stop - first
         start_t, end_t = time[first], time[min(stop, len(time) - 1)]
         if end_t - start_t > REPORT_LOSS_S:
@@ -115,7 +116,3 @@ def clean(time, x, y, pupils_mm, events) -> tuple[GazeTrack, CleaningReport]:
     return GazeTrack(time, fill(x), fill(y), fill(pupil), blink), report
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """(first, stop) index pairs of the runs of True in mask."""
-    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
