@@ -14,7 +14,7 @@ likewise): a window that never blinks, or blinks too often for its label, stands
 
 Label embedding: a trait model embeds its 3 bins (3 x 50). The joint model's label is the
 class 0..242, embedded as the sum of one 3 x 50 embedding per trait: the paper's 243-row
-table leaves the 219 classes that never occur in the data at their random start, while the
+table leaves the classes that never occur in the data (216 of 243 in our windows) at their random start, while the
 sum composes every class from bins the data does show.
 """
 
