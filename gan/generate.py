@@ -112,7 +112,7 @@ def generate_channels(generator: NumpyGenerator, labels_for_window, frames: int,
     fresh = rng.standard_normal((seams, CANDIDATES, generator.latent - half))
     labels = labels_for_window(rng, 1 + seams * CANDIDATES)
     first = generator.windows(first_noise, labels[:1])[0, MARGIN : length - MARGIN]
-    track, cuts, kept = [first], [], first_noise[0]
+    track, cuts, kept, before_last = [first], [], first_noise[0], 0  # before_last: frames ahead of track[-1]
     for seam in range(seams):
         noise = np.concatenate([np.broadcast_to(kept[generator.latent - half :], (CANDIDATES, half)), fresh[seam]], axis=1)
         candidates = generator.windows(noise, labels[1 + seam * CANDIDATES : 1 + (seam + 1) * CANDIDATES])[:, MARGIN : length - MARGIN]
@@ -121,7 +121,8 @@ def generate_channels(generator: NumpyGenerator, labels_for_window, frames: int,
         best, cut = np.unravel_index(np.argmin(np.linalg.norm(gaps, axis=-1)), gaps.shape[:2])
         offset = gaps[best, cut]
         track[-1] = track[-1][: len(track[-1]) - OVERLAP + cut]
-        cuts.append(sum(len(part) for part in track))
+        before_last += len(track[-1])
+        cuts.append(before_last)
         track.append(_inertialize(candidates[best, cut:], offset))
         kept = noise[best]
     return np.concatenate(track)[:frames], [c for c in cuts if c < frames]

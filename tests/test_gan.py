@@ -69,7 +69,8 @@ def test_checkpoint_round_trip_and_bad_files(tmp_path):
     tensors = {"a.weight": np.arange(6, dtype=np.float32).reshape(2, 3)}
     save_checkpoint(tmp_path / "m", tensors, {"architecture": {"x": 1}})
     loaded, meta = load_checkpoint(tmp_path / "m.safetensors")
-    np.testing.assert_array_equal(loaded["a.weight"], tensors["a.weight"]) and meta["architecture"] == {"x": 1}
+    np.testing.assert_array_equal(loaded["a.weight"], tensors["a.weight"])
+    assert meta["architecture"] == {"x": 1}
     with pytest.raises(InputError, match="is missing"):
         load_checkpoint(tmp_path / "nothing")
     (tmp_path / "bad.safetensors").write_bytes(b"\x80\x04 not safetensors, maybe a pickle")
