@@ -9,7 +9,8 @@ window's noise begins with the second half of the previous window's), their firs
 windows overlap by ``OVERLAP`` frames. At each
 seam, ``CANDIDATES`` next windows are drawn and the one and cut frame inside the overlap where
 its trajectory (x, y, pupil, jitter averaged out over ``MATCH`` frames) comes closest to the
-track's are kept; the new window is then inertialized: shifted by the remaining difference
+track's, and its shifted frame to the old window's own frame there (so the jitter's phase
+matches too), are kept; the new window is then inertialized: shifted by the remaining difference
 there, the shift fading out over ``SETTLE`` frames (0.5 s). Nothing is blurred: every frame keeps its own motion.
 """
 
@@ -22,6 +23,7 @@ OVERLAP = 60
 CANDIDATES = 4
 SETTLE = 30
 MATCH = 9
+PHASE_WEIGHT = 1.0
 BATCH = 64
 
 
@@ -116,9 +118,12 @@ def generate_channels(generator: NumpyGenerator, labels_for_window, frames: int,
     for seam in range(seams):
         noise = np.concatenate([np.broadcast_to(kept[generator.latent - half :], (CANDIDATES, half)), fresh[seam]], axis=1)
         candidates = generator.windows(noise, labels[1 + seam * CANDIDATES : 1 + (seam + 1) * CANDIDATES])[:, MARGIN : length - MARGIN]
-        tail = _smooth(track[-1][-OVERLAP:, :3])
-        gaps = tail[None] - _smooth(candidates[:, :OVERLAP, :3])
-        best, cut = np.unravel_index(np.argmin(np.linalg.norm(gaps, axis=-1)), gaps.shape[:2])
+        tail, heads = track[-1][-OVERLAP:, :3], candidates[:, :OVERLAP, :3]
+        gaps = _smooth(tail)[None] - _smooth(heads)
+        phase = np.linalg.norm(heads + gaps - tail[None], axis=-1)  # the shifted frame against the old one's own
+        cost = (np.linalg.norm(gaps, axis=-1) + PHASE_WEIGHT * phase)[:, MATCH // 2 : OVERLAP - MATCH // 2]  # means see both sides
+        best, cut = np.unravel_index(np.argmin(cost), cost.shape)
+        cut += MATCH // 2
         offset = gaps[best, cut]
         track[-1] = track[-1][: len(track[-1]) - OVERLAP + cut]
         before_last += len(track[-1])
