@@ -100,11 +100,8 @@ def _smooth(frames: np.ndarray) -> np.ndarray:
     return np.lib.stride_tricks.sliding_window_view(padded, MATCH, axis=-2).mean(axis=-1)
 
 
-def generate_channels(generator: NumpyGenerator, labels_for_window, frames: int, seed: int) -> tuple[np.ndarray, list[int]]:
-    """(frames, 4) model channels of one seamless track, and the frame index of each seam.
-
-    ``labels_for_window(rng, count)`` gives the class labels of ``count`` windows.
-    """
+def generate_channels(generator: NumpyGenerator, label: int, frames: int, seed: int) -> tuple[np.ndarray, list[int]]:
+    """(frames, 4) model channels of one seamless track for one class label, and the frame index of each seam."""
     rng = np.random.default_rng(seed)
     length, half = generator.length, generator.latent // 2
     usable = length - 2 * MARGIN
@@ -112,12 +109,12 @@ def generate_channels(generator: NumpyGenerator, labels_for_window, frames: int,
     seams = max(0, int(np.ceil((frames - usable) / hop)))
     first_noise = rng.standard_normal((1, generator.latent))
     fresh = rng.standard_normal((seams, CANDIDATES, generator.latent - half))
-    labels = labels_for_window(rng, 1 + seams * CANDIDATES)
+    labels = np.full(CANDIDATES, label)
     first = generator.windows(first_noise, labels[:1])[0, MARGIN : length - MARGIN]
     track, cuts, kept, before_last = [first], [], first_noise[0], 0  # before_last: frames ahead of track[-1]
     for seam in range(seams):
         noise = np.concatenate([np.broadcast_to(kept[generator.latent - half :], (CANDIDATES, half)), fresh[seam]], axis=1)
-        candidates = generator.windows(noise, labels[1 + seam * CANDIDATES : 1 + (seam + 1) * CANDIDATES])[:, MARGIN : length - MARGIN]
+        candidates = generator.windows(noise, labels)[:, MARGIN : length - MARGIN]
         tail, heads = track[-1][-OVERLAP:, :3], candidates[:, :OVERLAP, :3]
         gaps = _smooth(tail)[None] - _smooth(heads)
         phase = np.linalg.norm(heads + gaps - tail[None], axis=-1)  # the shifted frame against the old one's own

@@ -60,7 +60,7 @@ def sample(model: Model, label: int, duration_s: float, seed: int) -> dict[str, 
     if not 0 <= label < classes:
         raise InputError(f"label {label} is outside the model's {classes} classes")
     frames = int(round(duration_s * RATE_HZ)) + 1
-    channels, _ = generate_channels(model.generator, lambda rng, n: np.full(n, label), frames, seed)
+    channels, _ = generate_channels(model.generator, label, frames, seed)
     raw = model.normaliser.decode(channels)
     blink = blinks.sample(model.meta["blinks"], label, frames, np.random.default_rng([seed, 1]))
     return {"time": np.arange(frames) / RATE_HZ, "x": raw[:, 0], "y": raw[:, 1], "pupil_mm": raw[:, 2], "blink": blink}

@@ -113,8 +113,8 @@ class StepGenerator:
 
 def test_generation_length_seams_and_determinism():
     frames = 5000
-    channels, seams = generate_channels(StepGenerator(), lambda rng, n: np.zeros(n, int), frames, seed=4)
-    again, _ = generate_channels(StepGenerator(), lambda rng, n: np.zeros(n, int), frames, seed=4)
+    channels, seams = generate_channels(StepGenerator(), 0, frames, seed=4)
+    again, _ = generate_channels(StepGenerator(), 0, frames, seed=4)
     assert channels.shape == (frames, 4) and np.array_equal(channels, again)
     steps = np.abs(np.diff(channels[:, 0]))
     settling = {seam + k for seam in seams for k in range(SETTLE + 1)}

@@ -57,7 +57,7 @@ def test_single_letter_uses_the_trait_model(tmp_path, capsys):
 
 def test_seams_are_invisible_over_ten_minutes():
     model = load_model(SHIPPED / "joint")
-    channels, seams = generate_channels(model.generator, lambda rng, n: np.full(n, joint_class((2, 1, 0, 2, 0))), 600 * 60, seed=0)
+    channels, seams = generate_channels(model.generator, joint_class((2, 1, 0, 2, 0)), 600 * 60, seed=0)
     raw = model.normaliser.decode(channels)
     directions = angles_to_directions(*device_to_angles(raw[:, 0], raw[:, 1]))
     steps = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", directions[1:], directions[:-1]), -1, 1)))
