@@ -101,7 +101,7 @@ def pick_model(folder_or_file: Path | None, name: str, code: str):
 @cli.command()
 @click.option("--ocean", "code", required=True, help="Five letters L/M/H (or ? for open) in the order O, C, E, A, N, e.g. HMLHL.")
 @click.option("--duration", default="30s", show_default=True, help="Clip length: 30s, 2m, 1h, 1m30s (at most 2 h).")
-@click.option("--seed", default="0", show_default=True, help="Random seed (an integer); the same seed gives the same files.")
+@click.option("--seed", default="0", show_default=True, help="Random seed (a whole number, 0 or more); the same seed gives the same files.")
 @click.option("--fps", type=float, default=60.0, show_default=True, help="Animation frames per second.")
 @click.option("--model", "model_path", type=click.Path(path_type=Path), help="A checkpoint or a folder of them (default: the shipped models).")
 @click.option("--rig", "rig_name", default="reference", show_default=True, help="Rig to animate (see `gazeexport rigs`).")
@@ -118,8 +118,8 @@ def sample(code, duration, seed, fps, model_path, rig_name, output, formats, foc
 
     bins = parse_code(code)
     seconds = parse_duration(duration)
-    if not re.fullmatch(r"-?\d+", seed.strip()):
-        raise InputError(f"seed {seed!r} is not an integer")
+    if not re.fullmatch(r"\d+", seed.strip()):
+        raise InputError(f"seed {seed!r} is not a whole number of 0 or more")
     seed_value = int(seed)
     if output is None:
         stem = Path(f"{code.strip().upper().replace('?', 'x')}_s{seed_value}")  # '?' is awkward in file names

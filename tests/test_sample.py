@@ -76,7 +76,8 @@ def test_seams_are_invisible_over_ten_minutes():
         (["--ocean", "HMLHL", "--duration", "-5s"], "is not a length of time"),
         (["--ocean", "HMLHL", "--duration", "soon"], "is not a length of time"),
         (["--ocean", "HMLHL", "--duration", "100h"], "at most 7200 s"),
-        (["--ocean", "HMLHL", "--seed", "1.5"], "is not an integer"),
+        (["--ocean", "HMLHL", "--seed", "1.5"], "is not a whole number"),
+        (["--ocean", "HMLHL", "--seed", "-3"], "is not a whole number"),
         (["--ocean", "HMLHL", "--model", "/nonexistent/model"], "is missing"),
     ],
 )
