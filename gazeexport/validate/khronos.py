@@ -10,6 +10,7 @@ import json
 import os
 import shutil
 import subprocess
+from functools import cache
 from pathlib import Path
 
 from .report import FileReport
@@ -18,8 +19,9 @@ SCRIPT = Path(__file__).with_name("khronos_validator.cjs")
 _SEVERITY = {0: "error", 1: "warning", 2: "info", 3: "info"}
 
 
+@cache
 def node_modules() -> Path | None:
-    """The first node_modules folder that holds gltf-validator, or None."""
+    """The first node_modules folder that holds gltf-validator, or None (looked up once per process)."""
     candidates = [os.environ.get("GAZEEXPORT_NODE_MODULES"), Path.cwd() / "node_modules", Path(__file__).parents[2] / "node_modules"]
     npm = shutil.which("npm")
     if npm:
@@ -49,7 +51,8 @@ def check(path: Path, report: FileReport) -> bool:
     environment = dict(os.environ, NODE_PATH=str(node_modules()))
     result = subprocess.run(["node", str(SCRIPT), str(path)], capture_output=True, text=True, env=environment, timeout=600)
     if result.returncode != 0:
-        report.add("error", "Khronos glTF-Validator", f"failed to run: {result.stderr.strip().splitlines()[-1:]}")
+        last_line = (result.stderr.strip().splitlines() or ["no message"])[-1]
+        report.add("error", "Khronos glTF-Validator", f"failed to run: {last_line}")
         return True
     output = json.loads(result.stdout)
     source = f"Khronos glTF-Validator {output['version']}"

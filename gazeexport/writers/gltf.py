@@ -43,7 +43,7 @@ class _Buffer:
             bufferView=len(self.gltf.bufferViews) - 1,
             componentType=_COMPONENT[array.dtype],
             count=len(array),
-            type=_TYPE[width] if width != 16 or array.ndim == 3 else g.MAT4,
+            type=_TYPE[width],
             normalized=normalized or None,
             min=flat.min(axis=0).tolist() if bounds else None,
             max=flat.max(axis=0).tolist() if bounds else None,
