@@ -76,6 +76,7 @@ def check_client(client: str, path: Path, track) -> None:
     rig = load_rig("reference")
     curves = animate(track, rig, smooth=False)
     frames = probe_frames(curves)
+    assert any(0.05 < curves.weights["eyeBlinkLeft"][f] < 0.95 for f in frames)  # the probe sees lids moving
     samples = probe(client, path, [float(curves.times[f]) for f in frames])
     centres = {name: rig.joint_position(name) for name in ("LeftEye", "RightEye")}
     at = curves.times[frames] + track.time[0]  # where the track is at the probed frames
