@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .rotation import transform_matrix
+
 EYE_JOINTS = ("LeftEye", "RightEye")
 
 
@@ -95,21 +97,3 @@ class Rig:
     def target_names(self) -> tuple[str, ...]:
         """All morph target names of the rig, in mesh order."""
         return tuple(name for mesh in self.meshes for name in mesh.target_names)
-
-
-def quaternion_matrix(q) -> np.ndarray:
-    """3x3 rotation matrix of a unit quaternion (x, y, z, w)."""
-    x, y, z, w = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-
-
-def transform_matrix(translation, rotation) -> np.ndarray:
-    """4x4 transform: rotate by the quaternion, then translate."""
-    matrix = np.eye(4)
-    matrix[:3, :3] = quaternion_matrix(rotation)
-    matrix[:3, 3] = translation
-    return matrix

@@ -8,7 +8,7 @@ from gazeexport.animate import animate, frame_times
 from gazeexport.blink import CLOSE_S, OPEN_S, blink_runs, eyelid_weights
 from gazeexport.filter import PEAK_VELOCITY_DEG_S, filter_gaze
 from gazeexport.gaze import converge, device_to_angles, device_to_directions, look_rotations
-from gazeexport.rig import quaternion_matrix
+from gazeexport.rotation import quaternion_matrix
 from gazeexport.track import GazeTrack
 from rigs import load_rig
 

@@ -58,7 +58,7 @@ def test_stage_holds_skeleton_animation_and_blend_shapes(written, fmt):
     transforms = query.ComputeSkinningTransforms(frame)
     assert skinning.ComputeSkinnedPoints(transforms, points, frame)
     left = np.array(points)[np.array(UsdGeom.Mesh(pupil).GetPointsAttr().Get())[:, 0] > 0].mean(axis=0) - rig.joint_position("LeftEye")
-    from gazeexport.rig import quaternion_matrix
+    from gazeexport.rotation import quaternion_matrix
     expected = quaternion_matrix(curves.rotations["LeftEye"][frame]) @ [0, 0, 1]
     assert np.degrees(np.arccos(np.clip(left @ expected / np.linalg.norm(left), -1, 1))) < 0.01
 

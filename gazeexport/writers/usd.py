@@ -27,7 +27,8 @@ from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
 
 from ..curves import Curves
 from ..errors import InputError
-from ..rig import Rig, transform_matrix
+from ..rig import Rig
+from ..rotation import transform_matrix
 
 ROOT = Sdf.Path("/Character")
 SKELETON = ROOT.AppendChild("Skeleton")
