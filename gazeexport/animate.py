@@ -1,4 +1,4 @@
-"""Animate: GazeTrack + Rig -> Curves (eye joint rotations and morph target weights).
+"""Animate: GazeTrack -> Behaviour (rig-free, per frame) -> Curves on a Rig (eye joint rotations, morph weights).
 
 - Frames at k / fps from the track's first sample (time 0 in the animation) to its last.
 - Gaze: the track's x, y are interpolated linearly at the frame times, turned into yaw and
@@ -13,6 +13,8 @@
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -33,23 +35,55 @@ def frame_times(duration_s: float, fps: float) -> np.ndarray:
     return np.arange(count) / fps
 
 
-def animate(track: GazeTrack, rig: Rig, fps: float = 60.0, focus_m: float = 1.5, smooth: bool = True) -> Curves:
-    """Bake the track onto the rig's eye joints and morph targets at ``fps`` frames per second."""
+@dataclass(frozen=True)
+class Behaviour:
+    """What the eyes do at each frame, before any rig: the part every rig shares.
+
+    ``times`` (N,) s at k / fps; ``yaw``, ``pitch`` (N,) degrees of the head-space gaze
+    (gazeexport.gaze conventions), filtered unless asked not to; ``closure`` (N,) lid closure
+    0..1 from gazeexport.blink; ``pupil_mm`` (N,) pupil diameter.
+    """
+
+    fps: float
+    times: np.ndarray
+    yaw: np.ndarray
+    pitch: np.ndarray
+    closure: np.ndarray
+    pupil_mm: np.ndarray
+
+    def directions(self) -> np.ndarray:
+        """(N, 3) unit gaze directions in head space (+X left, +Y up, +Z forward)."""
+        return angles_to_directions(self.yaw, self.pitch)
+
+
+def bake(track: GazeTrack, fps: float = 60.0, smooth: bool = True) -> Behaviour:
+    """Sample the track at ``fps`` frames per second: gaze angles, lid closure, pupil."""
     if not fps > 0:
         raise InputError(f"fps must be positive, not {fps:g}")
-    if not focus_m > 0.05:
-        raise InputError(f"focus distance must exceed 0.05 m, not {focus_m:g}")
     start = track.time[0]
     times = frame_times(track.duration, fps)
     yaw, pitch = device_to_angles(np.interp(times + start, track.time, track.x), np.interp(times + start, track.time, track.y))
     if smooth:
         yaw, pitch = filter_gaze(yaw, pitch, fps)
-    centres = {name: rig.joint_position(name) for name in EYE_JOINTS}
-    eye_directions = converge(angles_to_directions(yaw, pitch), centres, focus_m)
-
     closure = eyelid_weights(blink_runs(track.time - start, track.blink), times)
+    return Behaviour(fps, times, yaw, pitch, closure, np.interp(times + start, track.time, track.pupil_mm))
+
+
+def check_focus(focus_m: float) -> None:
+    """InputError unless the convergence distance is a sensible positive length (m)."""
+    if not focus_m > 0.05:
+        raise InputError(f"focus distance must exceed 0.05 m, not {focus_m:g}")
+
+
+def animate(track: GazeTrack, rig: Rig, fps: float = 60.0, focus_m: float = 1.5, smooth: bool = True) -> Curves:
+    """Bake the track onto the rig's eye joints and morph targets at ``fps`` frames per second."""
+    check_focus(focus_m)
+    behaviour = bake(track, fps, smooth)
+    centres = {name: rig.joint_position(name) for name in EYE_JOINTS}
+    eye_directions = converge(behaviour.directions(), centres, focus_m)
+    closure = behaviour.closure
     low, high = rig.pupil_range_mm
-    pupil = np.clip((np.interp(times + start, track.time, track.pupil_mm) - low) / (high - low), 0.0, 1.0)
+    pupil = np.clip((behaviour.pupil_mm - low) / (high - low), 0.0, 1.0)
     weights: dict[str, np.ndarray] = {}
     for joint, direction in eye_directions.items():
         side = SIDES[joint]
@@ -60,4 +94,4 @@ def animate(track: GazeTrack, rig: Rig, fps: float = 60.0, focus_m: float = 1.5,
         weights[f"pupilDilate{side}"] = pupil
     rig_targets = set(rig.target_names)
     rotations = {joint: look_rotations(direction) for joint, direction in eye_directions.items()}
-    return Curves(fps, times, rotations, {name: w for name, w in weights.items() if name in rig_targets})
+    return Curves(fps, behaviour.times, rotations, {name: w for name, w in weights.items() if name in rig_targets})
