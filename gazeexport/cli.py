@@ -13,10 +13,14 @@ from gan.labels import TRAITS
 
 from . import __version__
 from .animate import animate
-from .atomic import check_writable, write_files
+from .atomic import check_folder_writable, check_writable, write_files, write_folder
 from .errors import InputError
 from .hoppe import read_participant
 from .ocean import choose_condition, parse_code
+from .retarget.avatar import Avatar, avatar_files, is_avatar, load_avatar
+from .retarget.mapping import parse_maps
+from .retarget.usd_asset import USD_SUFFIXES
+from .rig import Rig
 from .track import GazeTrack, read_track_csv
 from .validate import validate_file
 from .writers import ANIM_ONLY, TRACK_ONLY, WRITERS, known, output_paths
@@ -39,10 +43,13 @@ def cli() -> None:
 @click.option("--fps", type=float, default=60.0, show_default=True, help="Animation frames per second.")
 @click.option("--focus-distance", type=float, default=1.5, show_default=True, help="Metres to the point both eyes converge on.")
 @click.option("--no-filter", is_flag=True, help="Follow the track exactly (no removal of tracker spikes and fixation jitter).")
-@click.option("--rig", "rig_name", default="reference", show_default=True, help="Rig to animate (see `gazeexport rigs`).")
+@click.option("--rig", "rig_name", default="reference", show_default=True, help="A built-in rig (see `gazeexport rigs`) or your character: .glb, .vrm, .gltf (a copy with the gaze added), .usd[a|c|z] (a layer over it).")
+@click.option("--profile", default="auto", show_default=True, help="Rig profile of a --rig character file (rigs/profiles); auto detects it and prints the mapping.")
+@click.option("--map", "maps", multiple=True, metavar="CHANNEL=NAME", help="Map a channel to a name in your character, e.g. --map LeftEye=J_Adj_L_FaceEye (repeatable).")
+@click.option("--flatten", is_flag=True, help="USD character: write the composed stage as one file instead of a layer over the character.")
 @click.option("--anim-only", is_flag=True, help="USD: write only the SkelAnimation layer, for a character with the rig's prim paths to sublayer or reference.")
 @click.option("--force", is_flag=True, help="Replace output files that exist.")
-def export(track_csv, hoppe, participant, start, duration, output, formats, fps, focus_distance, no_filter, rig_name, anim_only, force) -> None:
+def export(track_csv, hoppe, participant, start, duration, output, formats, fps, focus_distance, no_filter, rig_name, profile, maps, flatten, anim_only, force) -> None:
     """Turn a gaze track (CSV time,x,y,pupil_mm,blink) or a Hoppe recording into animation files."""
     if (track_csv is None) == (hoppe is None):
         raise InputError("give either a track CSV or --hoppe DIR --participant N")
@@ -51,27 +58,61 @@ def export(track_csv, hoppe, participant, start, duration, output, formats, fps,
             raise InputError("--hoppe needs --participant N")
         if duration is not None and duration <= 0:
             raise InputError(f"--duration must be positive, not {duration:g}")
-        default_name = f"p{participant:02d}.glb"
+        label = f"p{participant:02d}"
     else:
-        default_name = f"{track_csv.stem}.glb"
-    paths = output_paths(output or Path(default_name), formats.split(",") if formats else None)
+        label = track_csv.stem
+    rig = _rig(rig_name, profile, maps, flatten)
+    if isinstance(rig, Avatar):
+        if anim_only:
+            raise InputError("--anim-only is for the built-in rigs; a --rig character file always gets only the animation added")
+        paths = _avatar_paths(rig, output, formats, label)
+    else:
+        paths = output_paths(output or Path(f"{label}.glb"), formats.split(",") if formats else None)
     if anim_only and not set(paths) <= ANIM_ONLY:
         raise InputError(f"--anim-only writes USD layers only (.usda, .usdc, .usdz), not .{min(set(paths) - ANIM_ONLY)}")
     check_writable(list(paths.values()), force)
-    rig = rigs.load_rig(rig_name)
     if hoppe is not None:
         track, report = read_participant(hoppe, participant, start, duration)
         for line in report.lines():
             click.echo(f"participant {participant}: {line}")
     else:
         track = read_track_csv(track_csv)
-    _write(paths, track, rig, fps, focus_distance, no_filter, anim_only, force)
+    _write(paths, track, rig, fps, focus_distance, no_filter, anim_only, force, flatten)
 
 
-def _write(paths, track, rig, fps, focus_distance, no_filter, anim_only, force) -> None:
+def _rig(rig_name: str, profile: str, maps, flatten: bool) -> Rig | Avatar:
+    """A built-in rig, or the user's character file mapped by its profile (the mapping is printed)."""
+    if flatten and not (is_avatar(rig_name) and Path(rig_name).suffix.lower() in USD_SUFFIXES):
+        raise InputError("--flatten is for a USD character given with --rig (.usd, .usda, .usdc, .usdz)")
+    if is_avatar(rig_name):
+        avatar = load_avatar(Path(rig_name), profile, parse_maps(maps))
+        for line in avatar.character.report:
+            click.echo(line)
+        return avatar
+    if profile != "auto" or maps:
+        raise InputError("--profile and --map apply to a character file given with --rig (.glb, .vrm, .gltf, .usd[a|c|z])")
+    return rigs.load_rig(rig_name)
+
+
+def _avatar_paths(avatar: Avatar, output: Path | None, formats: str | None, label: str) -> dict[str, Path]:
+    """The character copy (``avatar`` key; -o or <character>_<label>) plus a track CSV when asked."""
+    target = output or avatar.default_output(label)
+    extra = [f for f in (formats or "").split(",") if f]
+    unknown = [f for f in extra if f != "csv"]
+    if unknown:
+        raise InputError(f"with a --rig character file, --format adds only csv (the track) to the character copy, not {unknown[0]!r}")
+    return {"avatar": target, **({"csv": target.with_suffix(".csv")} if extra else {})}
+
+
+def _write(paths, track, rig, fps, focus_distance, no_filter, anim_only, force, flatten) -> None:
     """Animate the track (unless only the track is asked for) and write every output."""
-    curves = None if set(paths) <= TRACK_ONLY else animate(track, rig, fps, focus_distance, smooth=not no_filter)
     contents = {}
+    if isinstance(rig, Avatar):
+        contents.update(avatar_files(rig, track, paths["avatar"], fps, focus_distance, smooth=not no_filter, flatten=flatten))
+        paths = {fmt: path for fmt, path in paths.items() if fmt != "avatar"}
+        curves = None
+    else:
+        curves = None if set(paths) <= TRACK_ONLY else animate(track, rig, fps, focus_distance, smooth=not no_filter)
     for fmt, path in paths.items():
         contents.update(WRITERS[fmt](path, track, curves, rig, anim_only))
     for path in write_files(contents, force):
@@ -104,13 +145,16 @@ def pick_model(folder_or_file: Path | None, name: str, code: str):
 @click.option("--seed", default="0", show_default=True, help="Random seed (a whole number, 0 or more); the same seed gives the same files.")
 @click.option("--fps", type=float, default=60.0, show_default=True, help="Animation frames per second.")
 @click.option("--model", "model_path", type=click.Path(path_type=Path), help="A checkpoint or a folder of them (default: the shipped models).")
-@click.option("--rig", "rig_name", default="reference", show_default=True, help="Rig to animate (see `gazeexport rigs`).")
+@click.option("--rig", "rig_name", default="reference", show_default=True, help="A built-in rig (see `gazeexport rigs`) or your character: .glb, .vrm, .gltf (a copy with the gaze added), .usd[a|c|z] (a layer over it).")
+@click.option("--profile", default="auto", show_default=True, help="Rig profile of a --rig character file (rigs/profiles); auto detects it and prints the mapping.")
+@click.option("--map", "maps", multiple=True, metavar="CHANNEL=NAME", help="Map a channel to a name in your character, e.g. --map LeftEye=J_Adj_L_FaceEye (repeatable).")
+@click.option("--flatten", is_flag=True, help="USD character: write the composed stage as one file instead of a layer over the character.")
 @click.option("-o", "--output", type=click.Path(path_type=Path, dir_okay=False), help=f"Output file; format from its extension ({known()}).")
 @click.option("--format", "formats", help="Comma-separated formats to write beside -o (default without -o: glb,usda,csv).")
 @click.option("--focus-distance", type=float, default=1.5, show_default=True, help="Metres to the point both eyes converge on.")
 @click.option("--no-filter", is_flag=True, help="Animate the sampled track exactly (no saccade-preserving clean-up).")
 @click.option("--force", is_flag=True, help="Replace output files that exist.")
-def sample(code, duration, seed, fps, model_path, rig_name, output, formats, focus_distance, no_filter, force) -> None:
+def sample(code, duration, seed, fps, model_path, rig_name, profile, maps, flatten, output, formats, focus_distance, no_filter, force) -> None:
     """Sample personality-driven eye behaviour from the GAN and write it as animation files."""
     import numpy as np
 
@@ -121,13 +165,15 @@ def sample(code, duration, seed, fps, model_path, rig_name, output, formats, foc
     if not re.fullmatch(r"\d+", seed.strip()):
         raise InputError(f"seed {seed!r} is not a whole number of 0 or more")
     seed_value = int(seed)
-    if output is None:
-        stem = Path(f"{code.strip().upper().replace('?', 'x')}_s{seed_value}")  # '?' is awkward in file names
-        paths = output_paths(stem, (formats or "glb,usda,csv").split(","))
+    label = f"{code.strip().upper().replace('?', 'x')}_s{seed_value}"  # '?' is awkward in file names
+    rig = _rig(rig_name, profile, maps, flatten)
+    if isinstance(rig, Avatar):
+        paths = _avatar_paths(rig, output, formats or (None if output else "csv"), label)
+    elif output is None:
+        paths = output_paths(Path(label), (formats or "glb,usda,csv").split(","))
     else:
         paths = output_paths(output, formats.split(",") if formats else None)
     check_writable(list(paths.values()), force)
-    rig = rigs.load_rig(rig_name)
     given = code.strip().upper()
     joint = pick_model(model_path, "joint", given) if sum(b is not None for b in bins) != 1 else None
     condition = choose_condition(bins, joint.class_windows if joint else {}, np.random.default_rng(seed_value))
@@ -135,7 +181,7 @@ def sample(code, duration, seed, fps, model_path, rig_name, output, formats, foc
     click.echo(f"sampling {seconds:g} s of {condition.code} from the {condition.model} model (seed {seed_value})")
     arrays = sample_arrays(model, condition.label, seconds, seed_value)
     track = GazeTrack(arrays["time"], arrays["x"], arrays["y"], arrays["pupil_mm"], arrays["blink"])
-    _write(paths, track, rig, fps, focus_distance, no_filter, False, force)
+    _write(paths, track, rig, fps, focus_distance, no_filter, False, force, flatten)
 
 
 @cli.command()
@@ -154,6 +200,29 @@ def train(data, condition, epochs, seed, stride, strict, out) -> None:
         raise InputError(f"training needs torch and tqdm (pip install 'gazeexport[train]'): {error}") from None
     stem = run_training(data, TrainConfig(condition=condition, epochs=epochs, seed=seed, stride=stride, strict=strict), out, log=click.echo)
     click.echo(f"wrote {stem}.safetensors and {stem}.json")
+
+
+@cli.command()
+@click.option("--data", type=click.Path(path_type=Path), envvar="GAZEEXPORT_DATA", required=True, help="Hoppe data set folder (default: $GAZEEXPORT_DATA).")
+@click.option("--model", "model_path", type=click.Path(path_type=Path), help="A checkpoint or a folder of them (default: the shipped models).")
+@click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="Report folder to create: report.md, metrics.json, PNG figures.")
+@click.option("--windows", type=click.IntRange(min=1), default=1000, show_default=True, help="Synthetic windows per trait bin (joint model and baseline: 3 x).")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--epochs", type=click.IntRange(min=1), default=30, show_default=True, help="Classifier training epochs (per split).")
+@click.option("--folds", type=click.IntRange(min=2), default=5, show_default=True, help="Participant-disjoint folds.")
+@click.option("--force", is_flag=True, help="Replace the report folder if it exists.")
+def evaluate(data, model_path, output, windows, seed, epochs, folds, force) -> None:
+    """The paper's evaluation (classifier, inception scores, figures) under its protocol and a participant-disjoint one."""
+    try:
+        from gan.evaluation import EvalConfig, evaluate as run_evaluation, load_models
+        from gan.sampling import SHIPPED
+    except ImportError as error:
+        raise InputError(f"evaluation needs torch, tqdm and matplotlib (pip install 'gazeexport[train,eval]'): {error}") from None
+    check_folder_writable(output, force)
+    models = load_models(model_path or SHIPPED)
+    files = run_evaluation(data, models, EvalConfig(windows=windows, seed=seed, epochs=epochs, folds=folds), log=click.echo)
+    for path in write_folder(output, files, force):
+        click.echo(f"wrote {path}")
 
 
 @cli.command()

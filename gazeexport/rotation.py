@@ -58,3 +58,16 @@ def transform_matrix(translation, rotation, scale=(1.0, 1.0, 1.0)) -> np.ndarray
     matrix[:3, :3] = quaternion_matrix(rotation) * np.asarray(scale, dtype=float)
     matrix[:3, 3] = translation
     return matrix
+
+
+def decompose(matrix: np.ndarray) -> tuple[tuple, tuple, tuple]:
+    """(translation, rotation quaternion, scale) of a 4x4 column-vector transform; ValueError
+    for shear, mirroring or zero scale (no translation-rotation-scale reproduces those)."""
+    m = np.asarray(matrix, dtype=float)
+    scale = np.linalg.norm(m[:3, :3], axis=0)
+    if np.any(scale <= 1e-12):
+        raise ValueError("zero scale")
+    rotation = m[:3, :3] / scale
+    if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-4) or np.linalg.det(rotation) < 0:
+        raise ValueError("shear or mirroring")
+    return tuple(m[:3, 3]), tuple(matrix_quaternion(rotation)), tuple(scale)

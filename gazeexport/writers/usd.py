@@ -73,11 +73,18 @@ def _write_animation(stage: Usd.Stage, curves: Curves, rig: Rig) -> None:
     rotation_keys = np.stack([curves.rotations[rig.joints[i].name] for i in animated], axis=1).astype(np.float32)
     weight_keys = np.stack([curves.weights[name] for name in shapes], axis=1).astype(np.float32)
     layer = stage.GetEditTarget().GetLayer()
+    time_codes = np.arange(len(curves), dtype=float)
+    set_time_samples(layer, [(rotations, rotation_keys, Vt.QuatfArray), (weights, weight_keys, Vt.FloatArray)], time_codes)
+
+
+def set_time_samples(layer: Sdf.Layer, attributes, time_codes: np.ndarray) -> None:
+    """Write (attribute, (N, ...) keys, Vt array type) triples as time samples at ``time_codes``,
+    straight into the layer inside one change block (fast for hour-long clips)."""
     with Sdf.ChangeBlock():
-        for attribute, keys, array in ((rotations, rotation_keys, Vt.QuatfArray), (weights, weight_keys, Vt.FloatArray)):
+        for attribute, keys, array in attributes:
             path = attribute.GetPath()
-            for k in range(len(keys)):
-                layer.SetTimeSample(path, float(k), array.FromNumpy(keys[k]))
+            for code, key in zip(time_codes, keys):
+                layer.SetTimeSample(path, float(code), array.FromNumpy(key))
 
 
 def _write_skeleton(stage: Usd.Stage, rig: Rig) -> UsdSkel.Skeleton:

@@ -1,0 +1,107 @@
+"""A user's character file as a rig: load it, map it, and write a copy of it with the gaze added.
+
+``--rig avatar.glb`` (also .vrm, .gltf) gives a copy of the file with one more animation;
+``--rig character.usda`` (also .usd, .usdc, .usdz) gives an animation layer over it
+(gazeexport.retarget.usd_asset). The output has the input's kind: .glb/.vrm from a GLB-based
+file, .gltf from a .gltf, a USD layer from a USD stage.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..animate import bake, check_focus
+from ..errors import InputError
+from ..track import GazeTrack
+from . import gltf_asset, usd_asset
+from .mapping import Character, character_for
+from .motion import retarget
+from .scene import Scene
+
+GLTF_KINDS = {".glb": {".glb", ".vrm"}, ".vrm": {".glb", ".vrm"}, ".gltf": {".gltf"}}
+AVATAR_SUFFIXES = set(GLTF_KINDS) | usd_asset.USD_SUFFIXES
+
+
+@dataclass(frozen=True)
+class Avatar:
+    """A loaded character file: the parsed asset, its Scene and the Character mapped onto it."""
+
+    path: Path
+    asset: object
+    scene: Scene
+    character: Character
+
+    @property
+    def is_usd(self) -> bool:
+        return self.path.suffix.lower() in usd_asset.USD_SUFFIXES
+
+    def output_suffixes(self) -> set[str]:
+        return usd_asset.USD_SUFFIXES if self.is_usd else GLTF_KINDS[self.path.suffix.lower()]
+
+    def default_output(self, label: str) -> Path:
+        """``<avatar stem>_<label>`` in the current folder: the avatar's suffix, .usda (a layer) for USD."""
+        return Path(f"{self.path.stem}_{label}{'.usda' if self.is_usd else self.path.suffix.lower()}")
+
+    def input_files(self) -> list[Path]:
+        """The files the asset is made of (never to be overwritten by an output)."""
+        files = [self.path.resolve()]
+        if self.is_usd:
+            return files
+        for key in ("buffers", "images"):
+            for item in self.asset.document.get(key, []):
+                uri = item.get("uri")
+                if isinstance(uri, str) and not uri.startswith("data:"):
+                    files.append(gltf_asset.local_file(self.asset, uri, key))
+        return files
+
+
+def is_avatar(value: str) -> bool:
+    """Whether a --rig value names a character file (by extension) rather than a built-in rig."""
+    return Path(value).suffix.lower() in AVATAR_SUFFIXES
+
+
+def load_avatar(path: Path, profile: str = "auto", maps: dict[str, str] | None = None) -> Avatar:
+    """Read and map a character file; InputError (one line) if it is unsafe, broken or has no eyes."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"character file {path} does not exist")
+    if path.suffix.lower() in usd_asset.USD_SUFFIXES:
+        return _load_usd(path, profile, maps)
+    asset = gltf_asset.read_asset(path)
+    scene = gltf_asset.scene_of(asset)
+    return Avatar(path, asset, scene, character_for(scene, profile, maps, source=path.name))
+
+
+def _load_usd(path: Path, profile: str, maps: dict[str, str] | None) -> Avatar:
+    """The one Skeleton of the stage whose eyes the profile finds."""
+    found, errors = [], []
+    for character, scene in usd_asset.read_usd_characters(path):
+        try:
+            found.append(Avatar(path, character, scene, character_for(scene, profile, maps, source=f"{path.name} {character.skeleton}")))
+        except InputError as error:
+            errors.append(error)
+    if not found:
+        raise errors[0]
+    if len(found) > 1:
+        raise InputError(f"{path}: several skeletons have eyes ({', '.join(str(a.asset.skeleton) for a in found)}); give one character per file")
+    return found[0]
+
+
+def avatar_files(avatar: Avatar, track: GazeTrack, output: Path, fps: float = 60.0, focus_m: float = 1.5, smooth: bool = True,
+                 flatten: bool = False) -> dict[Path, bytes]:
+    """The output files: the character with the track's gaze as one animation named after
+    ``output`` (glTF), or the animation layer over it (USD; ``flatten``: composed into one file)."""
+    if output.suffix.lower() not in avatar.output_suffixes():
+        raise InputError(f"a {avatar.path.suffix} character is written as {' or '.join(sorted(avatar.output_suffixes()))}, not {output.suffix or '(no extension)'}")
+    check_focus(focus_m)
+    curves = retarget(bake(track, fps, smooth), avatar.character, avatar.scene, focus_m)
+    if avatar.is_usd:
+        files = usd_asset.layer_files(avatar.asset, avatar.scene, avatar.character, curves, output, flatten)
+    else:
+        files = gltf_asset.add_animation(avatar.asset, avatar.scene, curves, output, name=output.stem)
+    inputs = set(avatar.input_files())
+    clash = [p for p in files if p.resolve() in inputs]
+    if clash:
+        raise InputError(f"output {clash[0]} would overwrite a file of the character itself; choose another -o")
+    return files

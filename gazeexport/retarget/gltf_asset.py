@@ -1,0 +1,326 @@
+"""A user's glTF asset (.glb, .vrm, .gltf): read it safely, add one animation, keep the rest.
+
+Reading checks what a hostile or broken file could use to make us read out of bounds or
+fetch files: the GLB container (magic, version, lengths, chunk order), the JSON, buffer and
+image URIs (only ``data:`` URIs and relative paths inside the asset's folder), buffer views
+and accessors that would reach past their buffer, and the node tree (one parent per node,
+no cycles). Mesh data is never decoded, so compressed meshes (Draco, meshopt) and any other
+extension pass through untouched.
+
+Writing appends: the animation's bytes go after the existing binary data (GLB: at the end
+of the BIN chunk; .gltf: in a new .bin file beside the output), so no existing buffer view
+moves and every original byte of the binary data stays where it was (the trap in
+``EXT_meshopt_compression``, whose offsets a repacking writer would break). The JSON keeps
+every existing object as it was; the additions are buffer views, accessors, one animation and
+the new buffer length. The one change to an existing object: an animated eye node given as a
+``matrix`` is rewritten as the same translation, rotation and scale, since glTF forbids
+animating a node with a matrix.
+"""
+
+from __future__ import annotations
+
+import base64
+import copy
+import json
+import os
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+from urllib.parse import quote, unquote, urlparse
+
+import numpy as np
+
+from ..errors import InputError
+from ..rotation import decompose
+from .scene import Scene, SceneNode
+
+GLB_MAGIC = b"glTF"
+JSON_CHUNK = 0x4E4F534A
+BIN_CHUNK = 0x004E4942
+MAX_COUNT = 1 << 28
+_COMPONENT_BYTES = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}
+_TYPE_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+CONTAINERS = {".glb": "glb", ".vrm": "glb", ".gltf": "gltf"}
+
+
+@dataclass
+class GltfAsset:
+    """A parsed asset: its JSON document, the GLB BIN chunk (or None) and any chunks after it."""
+
+    path: Path
+    container: str  # "glb" (.glb, .vrm) or "gltf"
+    document: dict
+    bin_chunk: bytes | None
+    extra_chunks: bytes = b""
+
+
+def read_asset(path: Path) -> GltfAsset:
+    """Parse and check a .glb/.vrm/.gltf file; InputError (one line) for anything unsafe or broken."""
+    path = Path(path)
+    container = CONTAINERS.get(path.suffix.lower())
+    if container is None:
+        raise InputError(f"{path}: a glTF character must be .glb, .vrm or .gltf")
+    try:
+        data = path.read_bytes()
+    except OSError as error:
+        raise InputError(f"cannot read {path}: {error.strerror}") from None
+    if container == "glb":
+        text, bin_chunk, extra = _split_glb(path, data)
+    else:
+        text, bin_chunk, extra = data, None, b""
+    try:
+        document = json.loads(text.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise InputError(f"{path}: the glTF JSON does not parse ({error})") from None
+    if not isinstance(document, dict) or not isinstance(document.get("asset"), dict) or not str(document["asset"].get("version", "")).startswith("2."):
+        raise InputError(f"{path}: not a glTF 2.0 document (asset.version must be 2.x)")
+    asset = GltfAsset(path, container, document, bin_chunk, extra)
+    _check_buffers(asset)
+    return asset
+
+
+def _split_glb(path: Path, data: bytes) -> tuple[bytes, bytes | None, bytes]:
+    if len(data) < 20 or data[:4] != GLB_MAGIC:
+        raise InputError(f"{path}: not a GLB file (no glTF binary header)")
+    version, length = struct.unpack_from("<II", data, 4)
+    if version != 2:
+        raise InputError(f"{path}: GLB version {version}; only version 2 is glTF 2.0")
+    if length != len(data):
+        raise InputError(f"{path}: truncated or padded GLB (header says {length} bytes, file has {len(data)})")
+    chunks, offset = [], 12
+    while offset < length:
+        if offset + 8 > length:
+            raise InputError(f"{path}: truncated GLB chunk header at byte {offset}")
+        size, kind = struct.unpack_from("<II", data, offset)
+        if offset + 8 + size > length:
+            raise InputError(f"{path}: GLB chunk at byte {offset} claims {size} bytes, past the end of the file")
+        chunks.append((kind, data[offset + 8:offset + 8 + size], data[offset:offset + 8 + size]))
+        offset += 8 + size + (-size % 4)
+    if not chunks or chunks[0][0] != JSON_CHUNK:
+        raise InputError(f"{path}: the first GLB chunk must be JSON")
+    bin_chunk = chunks[1][1] if len(chunks) > 1 and chunks[1][0] == BIN_CHUNK else None
+    rest = chunks[2:] if bin_chunk is not None else chunks[1:]
+    if any(kind in (JSON_CHUNK, BIN_CHUNK) for kind, _, _ in rest):
+        raise InputError(f"{path}: GLB has more than one JSON or BIN chunk")
+    return chunks[0][1], bin_chunk, b"".join(raw for _, _, raw in rest)
+
+
+def local_file(asset: GltfAsset, uri: str, what: str) -> Path | None:
+    """The file a relative URI names inside the asset's folder; None for a data: URI."""
+    if not isinstance(uri, str):
+        raise InputError(f"{asset.path}: {what} has a uri that is not a string")
+    if uri.startswith("data:"):
+        return None
+    parsed = urlparse(uri)
+    if parsed.scheme or parsed.netloc or uri.startswith(("/", "\\")):
+        raise InputError(f"{asset.path}: {what} points to {uri!r}; only files beside the asset (relative paths) and data: URIs are read")
+    folder = asset.path.resolve().parent
+    target = (folder / unquote(parsed.path)).resolve()
+    if not target.is_relative_to(folder):
+        raise InputError(f"{asset.path}: {what} points outside the asset's folder ({uri!r}); refused")
+    return target
+
+
+def buffer_bytes(asset: GltfAsset, index: int) -> int:
+    """How many bytes buffer ``index`` really has (GLB BIN chunk, data: URI or file size)."""
+    buffer = asset.document["buffers"][index]
+    uri = buffer.get("uri")
+    if uri is None:
+        if asset.container != "glb" or index != 0 or asset.bin_chunk is None:
+            return 0  # e.g. an EXT_meshopt_compression fallback buffer: no data, not read
+        return len(asset.bin_chunk)
+    local = local_file(asset, uri, f"buffer {index}")
+    if local is None:
+        try:
+            return len(base64.b64decode(uri.split(",", 1)[1], validate=True))
+        except (IndexError, ValueError):
+            raise InputError(f"{asset.path}: buffer {index} has a malformed data: URI") from None
+    if not local.is_file():
+        raise InputError(f"{asset.path}: buffer {index} file {uri!r} is missing")
+    return local.stat().st_size
+
+
+def _check_buffers(asset: GltfAsset) -> None:
+    """Refuse buffer views and accessors that reach past their data, and unsafe URIs."""
+    doc = asset.document
+    for key in ("buffers", "bufferViews", "accessors", "nodes", "meshes", "images", "skins", "animations"):
+        if not isinstance(doc.get(key, []), list):
+            raise InputError(f"{asset.path}: '{key}' must be a list")
+    sizes = [buffer_bytes(asset, i) for i in range(len(doc.get("buffers", [])))]
+    for i, buffer in enumerate(doc.get("buffers", [])):
+        declared = _natural(buffer.get("byteLength"), f"buffer {i} byteLength", asset)
+        if declared > sizes[i] and not buffer.get("extensions", {}).get("EXT_meshopt_compression", {}).get("fallback"):
+            raise InputError(f"{asset.path}: buffer {i} declares {declared} bytes but has {sizes[i]}")
+    for image_index, image in enumerate(doc.get("images", [])):
+        if "uri" in image:
+            local_file(asset, image["uri"], f"image {image_index}")
+    for i, view in enumerate(doc.get("bufferViews", [])):
+        buffer = _natural(view.get("buffer"), f"bufferView {i} buffer", asset)
+        if buffer >= len(sizes):
+            raise InputError(f"{asset.path}: bufferView {i} names buffer {buffer}, which does not exist")
+        end = _natural(view.get("byteOffset", 0), f"bufferView {i} byteOffset", asset) + _natural(view.get("byteLength"), f"bufferView {i} byteLength", asset)
+        if end > doc["buffers"][buffer].get("byteLength", 0):
+            raise InputError(f"{asset.path}: bufferView {i} ends at byte {end}, past its buffer")
+    views = doc.get("bufferViews", [])
+    for i, accessor in enumerate(doc.get("accessors", [])):
+        count = _natural(accessor.get("count"), f"accessor {i} count", asset)
+        if count > MAX_COUNT:
+            raise InputError(f"{asset.path}: accessor {i} has an absurd count ({count})")
+        if "bufferView" not in accessor:
+            continue
+        view_index = _natural(accessor["bufferView"], f"accessor {i} bufferView", asset)
+        if view_index >= len(views):
+            raise InputError(f"{asset.path}: accessor {i} names bufferView {view_index}, which does not exist")
+        element = _COMPONENT_BYTES.get(accessor.get("componentType"), 0) * _TYPE_WIDTH.get(accessor.get("type"), 0)
+        if element == 0:
+            raise InputError(f"{asset.path}: accessor {i} has an unknown componentType or type")
+        view = views[view_index]
+        stride = view.get("byteStride", element)
+        end = _natural(accessor.get("byteOffset", 0), f"accessor {i} byteOffset", asset) + (stride * (count - 1) + element if count else 0)
+        if end > view.get("byteLength", 0):
+            raise InputError(f"{asset.path}: accessor {i} reads {end} bytes from bufferView {view_index} of {view.get('byteLength', 0)}")
+
+
+def _natural(value, what: str, asset: GltfAsset) -> int:
+    if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+        raise InputError(f"{asset.path}: {what} must be a whole number >= 0, not {value!r}")
+    return value
+
+
+def scene_of(asset: GltfAsset) -> Scene:
+    """The asset's node tree as a Scene (keys are glTF node indices)."""
+    doc = asset.document
+    nodes, meshes = doc.get("nodes", []), doc.get("meshes", [])
+    parents: dict[int, int] = {}
+    for index, node in enumerate(nodes):
+        for child in node.get("children", []):
+            if not isinstance(child, int) or not 0 <= child < len(nodes) or child in parents or child == index:
+                raise InputError(f"{asset.path}: node {index} has a bad or shared child {child!r}")
+            parents[child] = index
+    for start in range(len(nodes)):  # a cycle would loop forever when resolving world transforms
+        seen, at = set(), start
+        while at in parents:
+            if at in seen:
+                raise InputError(f"{asset.path}: the node tree has a cycle through node {at}")
+            seen.add(at)
+            at = parents[at]
+    result = []
+    for index, node in enumerate(nodes):
+        translation, rotation, scale = node_trs(node, asset, index)
+        mesh = node.get("mesh")
+        targets: tuple[str, ...] = ()
+        defaults: tuple[float, ...] = ()
+        if isinstance(mesh, int) and 0 <= mesh < len(meshes):
+            targets = mesh_target_names(meshes[mesh])
+            defaults = tuple(node.get("weights") or meshes[mesh].get("weights") or [0.0] * len(targets))
+        result.append(SceneNode(
+            name=str(node.get("name", f"node{index}")), parent=parents.get(index),
+            translation=translation, rotation=rotation, scale=scale, targets=targets, weights=defaults,
+            skinned="skin" in node and mesh is not None, mesh=mesh if isinstance(mesh, int) else None, key=index,
+        ))
+    return Scene(tuple(result), doc.get("extensions", {}) if isinstance(doc.get("extensions"), dict) else {})
+
+
+def mesh_target_names(mesh: dict) -> tuple[str, ...]:
+    """Morph target names of a mesh: ``extras.targetNames`` (what exporters write), else target0..."""
+    primitives = mesh.get("primitives") or [{}]
+    count = len(primitives[0].get("targets", []) or [])
+    names = (mesh.get("extras") or {}).get("targetNames") if isinstance(mesh.get("extras"), dict) else None
+    if isinstance(names, list) and len(names) == count and all(isinstance(n, str) for n in names):
+        return tuple(names)
+    return tuple(f"target{i}" for i in range(count))
+
+
+def node_trs(node: dict, asset: GltfAsset, index: int):
+    """A node's rest (translation, rotation, scale); a matrix is decomposed (no shear allowed)."""
+    if "matrix" in node:
+        try:
+            return decompose(np.array(node["matrix"], dtype=float).reshape(4, 4).T)  # glTF stores column-major
+        except ValueError as error:
+            raise InputError(f"{asset.path}: node {index} has a matrix with {error}; it cannot be animated") from None
+    return (tuple(node.get("translation", (0.0, 0.0, 0.0))), tuple(node.get("rotation", (0.0, 0.0, 0.0, 1.0))),
+            tuple(node.get("scale", (1.0, 1.0, 1.0))))
+
+
+def _unique_name(existing: list[dict], wanted: str) -> str:
+    names = {a.get("name") for a in existing}
+    name, number = wanted, 2
+    while name in names:
+        name, number = f"{wanted} ({number})", number + 1
+    return name
+
+
+def add_animation(asset: GltfAsset, scene: Scene, curves, output: Path, name: str) -> dict[Path, bytes]:
+    """The files of a copy of the asset with ``curves`` (AvatarCurves) as one more animation.
+
+    GLB/VRM: one file, the animation's data appended to the BIN chunk. .gltf: the JSON and a
+    new ``<output stem>.bin`` holding only the animation's data; relative URIs of the
+    original's buffers and images are rewritten to reach the same files from ``output``'s folder.
+    """
+    doc = copy.deepcopy(asset.document)
+    for key in ("buffers", "bufferViews", "accessors", "animations"):
+        doc.setdefault(key, [])
+    if asset.container == "glb":
+        if asset.bin_chunk is None and doc["buffers"] and "uri" in doc["buffers"][0]:
+            raise InputError(f"{asset.path}: a GLB without a BIN chunk whose first buffer is a file is not supported; convert it to .gltf")
+        original = asset.bin_chunk or b""
+        original += b"\0" * (-len(original) % 4)  # a valid BIN chunk is already 4-byte aligned
+        buffer_index, base = 0, len(original)
+        if not doc["buffers"]:
+            doc["buffers"].append({"byteLength": 0})
+    else:
+        buffer_index, base = len(doc["buffers"]), 0
+        doc["buffers"].append({"byteLength": 0, "uri": output.with_suffix(".bin").name})
+    blob = bytearray()
+
+    def accessor(array: np.ndarray, kind: str, bounds: bool = False) -> int:
+        data = np.ascontiguousarray(array, dtype=np.float32)
+        blob.extend(b"\0" * (-len(blob) % 4))
+        doc["bufferViews"].append({"buffer": buffer_index, "byteOffset": base + len(blob), "byteLength": data.nbytes})
+        blob.extend(data.tobytes())
+        entry = {"bufferView": len(doc["bufferViews"]) - 1, "componentType": 5126, "count": len(data), "type": kind}
+        if bounds:
+            entry.update(min=[float(data.min())], max=[float(data.max())])
+        doc["accessors"].append(entry)
+        return len(doc["accessors"]) - 1
+
+    times = accessor(curves.times, "SCALAR", bounds=True)
+    samplers, channels = [], []
+    for path, by_node in (("rotation", curves.rotations), ("weights", curves.weights)):
+        for node, values in by_node.items():
+            if path == "rotation":
+                _trs_instead_of_matrix(doc["nodes"][node], scene.nodes[node])
+            samplers.append({"input": times, "output": accessor(values.reshape(-1, 4) if path == "rotation" else values.ravel(), "VEC4" if path == "rotation" else "SCALAR"), "interpolation": "LINEAR"})
+            channels.append({"sampler": len(samplers) - 1, "target": {"node": node, "path": path}})
+    doc["animations"].append({"name": _unique_name(doc["animations"], name), "channels": channels, "samplers": samplers})
+    doc["buffers"][buffer_index]["byteLength"] = base + len(blob)
+    if asset.container == "gltf":
+        _rebase_uris(doc, asset.path.resolve().parent, output.resolve().parent)
+        text = (json.dumps(doc, indent=1, ensure_ascii=False) + "\n").encode("utf-8")
+        return {output.with_suffix(".bin"): bytes(blob), output: text}
+    return {output: _glb(doc, original + bytes(blob), asset.extra_chunks)}
+
+
+def _trs_instead_of_matrix(node: dict, scene_node: SceneNode) -> None:
+    if "matrix" in node:
+        del node["matrix"]
+        node.update(translation=list(scene_node.translation), rotation=list(scene_node.rotation), scale=list(scene_node.scale))
+
+
+def _rebase_uris(doc: dict, source: Path, target: Path) -> None:
+    """Make relative buffer and image URIs (checked at read time) reach the same files from ``target``."""
+    if source == target:
+        return
+    for key in ("buffers", "images"):
+        for item in doc.get(key, [])[: len(doc.get(key, [])) - (1 if key == "buffers" else 0)]:
+            uri = item.get("uri")
+            if isinstance(uri, str) and not uri.startswith("data:"):
+                item["uri"] = quote(Path(os.path.relpath(source / unquote(uri), target)).as_posix())
+
+
+def _glb(doc: dict, bin_data: bytes, extra_chunks: bytes) -> bytes:
+    text = json.dumps(doc, separators=(",", ":"), ensure_ascii=False).encode("utf-8")
+    text += b" " * (-len(text) % 4)
+    bin_data += b"\0" * (-len(bin_data) % 4)
+    body = struct.pack("<II", len(text), JSON_CHUNK) + text + struct.pack("<II", len(bin_data), BIN_CHUNK) + bin_data + extra_chunks
+    return GLB_MAGIC + struct.pack("<II", 2, 12 + len(body)) + body

@@ -1,0 +1,117 @@
+"""Motion: Behaviour + Character -> AvatarCurves, the gaze on the user's own joints and targets.
+
+Both eyes converge on one point ``focus_m`` ahead (gazeexport.gaze), in the character's
+frame (gazeexport.retarget.mapping). Each eye's yaw (+ toward the character's left) and pitch
+(+ up) are mapped through the character's ranges, per direction: outward is the character's
+left for the left eye and its right for the right eye.
+
+- Bones: the eye turns by the Fick rotation F (yaw, then pitch, no roll) in the character's
+  frame C, about its rest pose: world delta D = C F C^T, local rotation
+  q = P^-1 D P q_rest, with P the parent's rest world rotation and q_rest the joint's rest
+  local rotation. So joints resting in any orientation (gaze along local +Y, rotated heads)
+  turn the right way, and the animation is relative to the rest pose.
+- Morphs (ARKit): eyeLookOut/In/Up/Down{Side} = the mapped angles as weights.
+- Expressions (VRM lookAt type expression): lookLeft/Right/Up/Down from the shared
+  (cyclopean) gaze, as VRM's lookAt does.
+- Blinks: the lid closure (gazeexport.blink) times each bind's weight.
+A morph target driven by several channels takes the largest value; targets not driven keep
+their rest weights for the clip.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..animate import Behaviour
+from ..gaze import angles_to_directions, continuous_sign, converge, look_rotations
+from ..rotation import matrix_quaternion, multiply
+from .mapping import Character
+from .scene import Scene
+
+
+@dataclass(frozen=True)
+class AvatarCurves:
+    """Per-frame animation of a user's character, keyed by scene node index.
+
+    ``rotations``: node -> (N, 4) local unit quaternions (x, y, z, w), sign-continuous;
+    ``weights``: node -> (N, T) weights of every morph target of the node's mesh.
+    """
+
+    fps: float
+    times: np.ndarray
+    rotations: dict[int, np.ndarray]
+    weights: dict[int, np.ndarray]
+
+    def __len__(self) -> int:
+        return len(self.times)
+
+
+def _mapped(angle: np.ndarray, positive: tuple[float, float], negative: tuple[float, float]) -> np.ndarray:
+    """Signed angle through the range map of its direction: min(|a|, in) / in * out."""
+    (pin, pout), (nin, nout) = positive, negative
+    return np.where(angle >= 0, np.minimum(angle, pin) / pin * pout, -np.minimum(-angle, nin) / nin * nout)
+
+
+def eye_angles(behaviour: Behaviour, character: Character, focus_m: float) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """side -> (yaw, pitch) degrees of each eye in the character's frame, converged, before the ranges."""
+    frame = character.frame
+    midpoint = np.mean(list(character.centres.values()), axis=0)
+    local_centres = {side: frame.T @ (centre - midpoint) for side, centre in character.centres.items()}
+    directions = converge(behaviour.directions(), local_centres, focus_m)
+    return {side: (np.degrees(np.arctan2(d[:, 0], d[:, 2])), np.degrees(np.arcsin(np.clip(d[:, 1], -1.0, 1.0))))
+            for side, d in directions.items()}
+
+
+def retarget(behaviour: Behaviour, character: Character, scene: Scene, focus_m: float = 1.5) -> AvatarCurves:
+    """Bake the behaviour onto the character's eye joints and morph targets."""
+    ranges = character.ranges
+    channels: dict[str, np.ndarray] = {"eyeBlinkLeft": behaviour.closure, "eyeBlinkRight": behaviour.closure}
+    rotations: dict[int, np.ndarray] = {}
+    for side, (yaw, pitch) in eye_angles(behaviour, character, focus_m).items():
+        # yaw > 0 turns toward the character's left: outward for the left eye, inward for the right.
+        toward_left = (ranges["outward"], ranges["inward"]) if side == "Left" else (ranges["inward"], ranges["outward"])
+        yaw_out, pitch_out = _mapped(yaw, *toward_left), _mapped(pitch, ranges["up"], ranges["down"])
+        if character.gaze_by == "bones":
+            rotations[character.eyes[side]] = _joint_rotations(yaw_out, pitch_out, character, scene, character.eyes[side])
+        elif character.gaze_by == "morphs":
+            outward = yaw_out if side == "Left" else -yaw_out
+            channels[f"eyeLookOut{side}"] = np.clip(outward, 0.0, None)
+            channels[f"eyeLookIn{side}"] = np.clip(-outward, 0.0, None)
+            channels[f"eyeLookUp{side}"] = np.clip(pitch_out, 0.0, None)
+            channels[f"eyeLookDown{side}"] = np.clip(-pitch_out, 0.0, None)
+    if character.gaze_by == "expressions":
+        # VRM's lookAt: one gaze for both eyes, outward range for the left, as the left eye sees it.
+        yaw = _mapped(behaviour.yaw, ranges["outward"], ranges["inward"])
+        pitch = _mapped(behaviour.pitch, ranges["up"], ranges["down"])
+        channels.update(lookLeft=np.clip(yaw, 0, None), lookRight=np.clip(-yaw, 0, None), lookUp=np.clip(pitch, 0, None), lookDown=np.clip(-pitch, 0, None))
+    weights: dict[int, np.ndarray] = {}
+    driven: set[tuple[int, int]] = set()
+    for drive in character.morphs:
+        if drive.node not in weights:
+            weights[drive.node] = np.tile(rest_weights(scene.nodes[drive.node]), (len(behaviour.times), 1))
+        value = np.clip(channels[drive.channel] * drive.weight, 0.0, 1.0)
+        column = weights[drive.node][:, drive.target]
+        weights[drive.node][:, drive.target] = np.maximum(column, value) if (drive.node, drive.target) in driven else value
+        driven.add((drive.node, drive.target))
+    return AvatarCurves(behaviour.fps, behaviour.times, rotations, weights)
+
+
+def rest_weights(node) -> np.ndarray:
+    """(T,) rest weights of a node's morph targets (0 where the file gives none or a wrong count)."""
+    rest = np.asarray(node.weights, dtype=float)
+    return rest if rest.shape == (len(node.targets),) else np.zeros(len(node.targets))
+
+
+def _joint_rotations(yaw: np.ndarray, pitch: np.ndarray, character: Character, scene: Scene, node: int) -> np.ndarray:
+    """(N, 4) local rotations of an eye joint for gaze angles in the character's frame (module docstring)."""
+    fick = look_rotations(angles_to_directions(yaw, pitch))
+    world = scene.world_matrices()
+    parent = scene.nodes[node].parent
+    parent_rotation = np.eye(3) if parent is None else world[parent][:3, :3] / np.linalg.norm(world[parent][:3, :3], axis=0)
+    q_frame, q_parent = matrix_quaternion(character.frame), matrix_quaternion(parent_rotation)
+    inverse = np.array([-1.0, -1.0, -1.0, 1.0])
+    delta = multiply(multiply(q_frame, fick), q_frame * inverse)
+    local = multiply(multiply(q_parent * inverse, delta), multiply(q_parent, np.asarray(scene.nodes[node].rotation, dtype=float)))
+    return continuous_sign(local / np.linalg.norm(local, axis=1, keepdims=True))

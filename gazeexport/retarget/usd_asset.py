@@ -1,0 +1,185 @@
+"""A user's UsdSkel character (.usd, .usda, .usdc, .usdz): read it, and write the gaze as a layer over it.
+
+Reading: the stage's Skeleton prims; each joint is a Scene node with its rest transform
+(``restTransforms``, else derived from ``bindTransforms``) under a root node holding the
+Skeleton prim's own world transform; each mesh bound to the skeleton is a node whose
+targets are its ``skel:blendShapes``. The stage's up axis and metersPerUnit travel in the Scene.
+
+Writing never edits the character's file. The default output is a layer that sublayers the
+character (by a path relative to the output) and adds:
+- a new SkelAnimation ``Gaze`` beside the Skeleton: the eye joints' rotations as time samples
+  (translations and scales at rest, as UsdSkel needs all three), ``blendShapes`` and
+  ``blendShapeWeights`` for the driven targets;
+- an ``over`` of the Skeleton with SkelBindingAPI and ``skel:animationSource`` -> ``Gaze``.
+Time samples sit at the character's own timeCodesPerSecond (time code = seconds x that rate),
+so the sublayer is not rescaled. ``flatten`` (and any .usdz output) writes the composed
+stage as one self-contained layer instead.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdSkel, UsdUtils, Vt
+
+from ..errors import InputError
+from ..rotation import decompose
+from ..writers.usd import set_time_samples
+from .mapping import Character
+from .scene import Scene, SceneNode
+
+USD_SUFFIXES = {".usd", ".usda", ".usdc", ".usdz"}
+ANIMATION_NAME = "Gaze"
+
+
+@dataclass(frozen=True)
+class UsdCharacter:
+    """The opened stage and the Skeleton the Scene was made from."""
+
+    path: Path
+    stage: Usd.Stage
+    skeleton: Sdf.Path
+    joints: tuple[str, ...]
+    existing_animation: Sdf.Path | None
+
+
+def open_stage(path: Path) -> Usd.Stage:
+    """The composed stage of a USD file; InputError when OpenUSD cannot open it."""
+    try:
+        stage = Usd.Stage.Open(str(path))
+    except Tf.ErrorException as error:
+        raise InputError(f"{path}: OpenUSD cannot open it ({str(error).strip().splitlines()[-1]})") from None
+    if stage is None:
+        raise InputError(f"{path}: OpenUSD cannot open it")
+    return stage
+
+
+def read_usd_characters(path: Path) -> list[tuple[UsdCharacter, Scene]]:
+    """Every Skeleton of the stage, each with its Scene."""
+    stage = open_stage(path)
+    skeletons = [UsdSkel.Skeleton(prim) for prim in stage.Traverse() if prim.IsA(UsdSkel.Skeleton)]
+    if not skeletons:
+        raise InputError(f"{path}: no UsdSkel Skeleton in the stage; a USD character needs one for its eyes to turn")
+    up = (0.0, 0.0, 1.0) if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z else (0.0, 1.0, 0.0)
+    units = UsdGeom.GetStageMetersPerUnit(stage)
+    return [_character(path, stage, skeleton, up, units) for skeleton in skeletons]
+
+
+def _character(path: Path, stage: Usd.Stage, skeleton: UsdSkel.Skeleton, up, units: float) -> tuple[UsdCharacter, Scene]:
+    joints = [str(j) for j in skeleton.GetJointsAttr().Get() or []]
+    topology = UsdSkel.Topology(joints)
+    valid, why = topology.Validate()
+    if not valid:
+        raise InputError(f"{path}: skeleton {skeleton.GetPath()} has a bad joint hierarchy ({why})")
+    local = _rest_transforms(path, skeleton, topology, len(joints))
+    root_world = np.array(UsdGeom.Xformable(skeleton.GetPrim()).ComputeLocalToWorldTransform(Usd.TimeCode.Default())).T
+    nodes = [_node(path, skeleton.GetPrim().GetName(), None, root_world, key=str(skeleton.GetPath()))]
+    for index, token in enumerate(joints):
+        parent = topology.GetParent(index)
+        nodes.append(_node(path, token.rsplit("/", 1)[-1], 0 if parent < 0 else parent + 1, local[index], key=token))
+    for prim in stage.Traverse():
+        binding = UsdSkel.BindingAPI(prim)
+        if prim.IsA(UsdGeom.Mesh) and prim.HasAPI(UsdSkel.BindingAPI) and binding.GetInheritedSkeleton().GetPath() == skeleton.GetPath():
+            shapes = tuple(str(s) for s in (binding.GetBlendShapesAttr().Get() or []))
+            nodes.append(SceneNode(prim.GetName(), None, targets=shapes, weights=(0.0,) * len(shapes), skinned=True, key=str(prim.GetPath())))
+    source = UsdSkel.BindingAPI(skeleton.GetPrim()).GetInheritedAnimationSource()
+    existing = source.GetPath() if source else None
+    character = UsdCharacter(path, stage, skeleton.GetPath(), tuple(joints), existing)
+    return character, Scene(tuple(nodes), {}, up, units)
+
+
+def _rest_transforms(path: Path, skeleton: UsdSkel.Skeleton, topology: UsdSkel.Topology, count: int) -> np.ndarray:
+    """(J, 4, 4) joint-local rest transforms, column vectors."""
+    rest = skeleton.GetRestTransformsAttr().Get()
+    if rest is not None and len(rest) == count:
+        return np.array(rest).transpose(0, 2, 1)
+    bind = skeleton.GetBindTransformsAttr().Get()
+    if bind is None or len(bind) != count:
+        raise InputError(f"{path}: skeleton {skeleton.GetPath()} has neither rest nor bind transforms for its {count} joints")
+    world = np.array(bind).transpose(0, 2, 1)
+    return np.array([world[i] if topology.GetParent(i) < 0 else np.linalg.inv(world[topology.GetParent(i)]) @ world[i] for i in range(count)])
+
+
+def _node(path: Path, name: str, parent: int | None, matrix: np.ndarray, key: str) -> SceneNode:
+    try:
+        translation, rotation, scale = decompose(matrix)
+    except ValueError as error:
+        raise InputError(f"{path}: joint {name!r} has a rest transform with {error}; it cannot be animated") from None
+    return SceneNode(name, parent, translation, rotation, scale, key=key)
+
+
+def layer_files(character: UsdCharacter, scene: Scene, mapped: Character, curves, output: Path, flatten: bool = False) -> dict[Path, bytes]:
+    """The output file: an animation layer over the character, or (``flatten``, .usdz) the composed stage."""
+    suffix = output.suffix.lower()
+    if suffix not in USD_SUFFIXES:
+        raise InputError(f"a USD character is written as {', '.join(sorted(USD_SUFFIXES))}, not {output.suffix or '(no extension)'}")
+    with tempfile.TemporaryDirectory(prefix="gazeexport-usd-") as folder:
+        layer_path = Path(folder) / f"layer{'.usda' if suffix == '.usdz' else suffix if suffix != '.usd' else '.usdc'}"
+        layer = Sdf.Layer.CreateNew(str(layer_path))
+        reference = character.path.resolve()
+        layer.subLayerPaths.append(str(reference) if flatten or suffix == ".usdz" else os.path.relpath(reference, output.resolve().parent))
+        stage = Usd.Stage.Open(layer)
+        _author(stage, character, scene, mapped, curves)
+        if flatten or suffix == ".usdz":
+            flat = Path(folder) / f"flat{'.usdc' if suffix in ('.usdz', '.usd') else suffix}"
+            stage.Flatten().Export(str(flat))
+            layer_path = flat
+        else:
+            layer.Save()
+        if suffix != ".usdz":
+            return {output: layer_path.read_bytes()}
+        package = Path(folder) / output.name
+        if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(str(layer_path)), str(package)):
+            raise InputError(f"OpenUSD could not package {output.name}")
+        return {output: package.read_bytes()}
+
+
+def _author(stage: Usd.Stage, character: UsdCharacter, scene: Scene, mapped: Character, curves) -> None:
+    source = character.stage
+    rate = source.GetTimeCodesPerSecond()
+    for key in ("upAxis", "metersPerUnit"):
+        if source.HasAuthoredMetadata(key):
+            stage.SetMetadata(key, source.GetMetadata(key))
+    if source.GetRootLayer().defaultPrim:
+        stage.GetRootLayer().defaultPrim = source.GetRootLayer().defaultPrim
+    stage.SetTimeCodesPerSecond(rate)
+    stage.SetFramesPerSecond(source.GetFramesPerSecond() if source.HasAuthoredMetadata("framesPerSecond") else rate)
+    codes = curves.times * rate
+    stage.SetStartTimeCode(float(codes[0]))
+    stage.SetEndTimeCode(float(codes[-1]))
+
+    path = character.skeleton.GetParentPath().AppendChild(ANIMATION_NAME)
+    number = 2
+    while source.GetPrimAtPath(path):
+        path, number = character.skeleton.GetParentPath().AppendChild(f"{ANIMATION_NAME}{number}"), number + 1
+    animation = UsdSkel.Animation.Define(stage, path)
+    eye_nodes = list(curves.rotations)
+    animation.CreateJointsAttr([scene.nodes[n].key for n in eye_nodes])
+    animation.CreateTranslationsAttr(Vt.Vec3fArray([Gf.Vec3f(*scene.nodes[n].translation) for n in eye_nodes]))
+    animation.CreateScalesAttr(Vt.Vec3hArray([Gf.Vec3h(*scene.nodes[n].scale) for n in eye_nodes]))
+    names, columns = _shape_weights(scene, mapped, curves)
+    animation.CreateBlendShapesAttr(names)
+    samples = []
+    if eye_nodes:
+        rotations = np.stack([curves.rotations[n] for n in eye_nodes], axis=1).astype(np.float32)
+        samples.append((animation.CreateRotationsAttr(), rotations, Vt.QuatfArray))
+    if names:
+        samples.append((animation.CreateBlendShapeWeightsAttr(), np.stack(columns, axis=1).astype(np.float32), Vt.FloatArray))
+    set_time_samples(stage.GetRootLayer(), samples, codes)
+    skeleton = stage.OverridePrim(character.skeleton)
+    UsdSkel.BindingAPI.Apply(skeleton).CreateAnimationSourceRel().SetTargets([path])
+
+
+def _shape_weights(scene: Scene, mapped: Character, curves) -> tuple[list[str], list[np.ndarray]]:
+    """Names and (N,) weights of the driven blend shapes (USD applies a weight to every bound
+    mesh's shape of that name, so shapes of one name on several meshes take the largest)."""
+    by_name: dict[str, np.ndarray] = {}
+    for drive in mapped.morphs:
+        name = scene.nodes[drive.node].targets[drive.target]
+        column = curves.weights[drive.node][:, drive.target]
+        by_name[name] = np.maximum(by_name[name], column) if name in by_name else column
+    return list(by_name), list(by_name.values())
