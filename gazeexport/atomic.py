@@ -1,4 +1,4 @@
-"""Write a set of output files all-or-nothing: temporary names first, then renames.
+"""Write a set of output files (or one output folder) all-or-nothing: temporary names first, then renames.
 
 A failure while writing leaves no partial file behind, and an existing file is only
 replaced when the caller allows it (the CLI's ``--force``).
@@ -7,24 +7,44 @@ replaced when the caller allows it (the CLI's ``--force``).
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
 from .errors import InputError
 
 
-def check_writable(paths: list[Path], force: bool) -> None:
-    """Raise InputError if any output exists (without ``force``) or its folder is unusable."""
+def check_writable(paths: list[Path], force: bool, base: Path | None = None) -> None:
+    """Raise InputError if any output exists (without ``force``) or its folder is unusable.
+
+    With ``base``, outputs may sit in folders below it that do not exist yet (write_files makes them).
+    """
     for path in paths:
         if path.exists() and not force:
             raise InputError(f"{path} exists; pass --force to replace it")
         if path.is_dir():
             raise InputError(f"{path} is a folder, not a file")
-        folder = path.parent
-        if not folder.is_dir():
-            raise InputError(f"cannot write {path}: folder {folder} does not exist")
-        if not os.access(folder, os.W_OK):
-            raise InputError(f"cannot write {path}: folder {folder} is not writable")
+        if base is not None and not path.parent.exists() and path.parent.resolve().is_relative_to(Path(base).resolve()):
+            _check_parent(Path(base) / path.name)
+        else:
+            _check_parent(path)
+
+
+def check_folder_writable(path: Path, force: bool) -> None:
+    """Raise InputError if output folder ``path`` exists (without ``force``), is a file, or its parent is unusable."""
+    if path.exists() and not force:
+        raise InputError(f"{path} exists; pass --force to replace it")
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{path} is a file, not a folder")
+    _check_parent(path)
+
+
+def _check_parent(path: Path) -> None:
+    folder = path.parent
+    if not folder.is_dir():
+        raise InputError(f"cannot write {path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise InputError(f"cannot write {path}: folder {folder} is not writable")
 
 
 def _umask() -> int:
@@ -33,15 +53,19 @@ def _umask() -> int:
     return mask
 
 
-def write_files(contents: dict[Path, bytes], force: bool = False) -> list[Path]:
-    """Write every ``path -> bytes`` pair, or none of them; returns the paths written."""
+def write_files(contents: dict[Path, bytes], force: bool = False, base: Path | None = None) -> list[Path]:
+    """Write every ``path -> bytes`` pair, or none of them; returns the paths written.
+
+    ``base``: missing folders below it are made (a .gltf copy's ``textures/`` folder).
+    """
     paths = list(contents)
     mode = 0o666 & ~_umask()
-    check_writable(paths, force)
+    check_writable(paths, force, base)
     temporaries: list[tuple[Path, Path]] = []
     path = paths[0]
     try:
         for path, data in contents.items():
+            path.parent.mkdir(parents=True, exist_ok=True)
             handle, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
             temporaries.append((Path(name), path))
             with os.fdopen(handle, "wb") as stream:
@@ -54,3 +78,32 @@ def write_files(contents: dict[Path, bytes], force: bool = False) -> list[Path]:
             temporary.unlink(missing_ok=True)
         raise InputError(f"cannot write {path}: {error.strerror}") from error
     return paths
+
+
+def write_folder(path: Path, contents: dict[str, bytes], force: bool = False) -> list[Path]:
+    """Create folder ``path`` with the ``file name -> bytes`` files, or leave everything as it was.
+
+    The folder is filled under a temporary name beside it and renamed into place; with
+    ``force`` an existing folder is replaced (moved aside, then removed). Returns the files.
+    """
+    path = Path(path)
+    check_folder_writable(path, force)
+    staging = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent))
+    old = None
+    try:
+        for name, data in contents.items():
+            (staging / name).write_bytes(data)
+        os.chmod(staging, 0o777 & ~_umask())
+        if path.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
+            os.replace(path, old / path.name)
+        os.replace(staging, path)
+    except OSError as error:
+        if old is not None and (old / path.name).exists() and not path.exists():
+            os.replace(old / path.name, path)
+        shutil.rmtree(staging, ignore_errors=True)
+        raise InputError(f"cannot write {path}: {error.strerror}") from error
+    finally:
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    return [path / name for name in contents]

@@ -106,16 +106,17 @@ def _avatar_paths(avatar: Avatar, output: Path | None, formats: str | None, labe
 
 def _write(paths, track, rig, fps, focus_distance, no_filter, anim_only, force, flatten) -> None:
     """Animate the track (unless only the track is asked for) and write every output."""
-    contents = {}
+    contents, base = {}, None
     if isinstance(rig, Avatar):
         contents.update(avatar_files(rig, track, paths["avatar"], fps, focus_distance, smooth=not no_filter, flatten=flatten))
+        base = paths["avatar"].parent  # a .gltf copy may bring its textures/ folder
         paths = {fmt: path for fmt, path in paths.items() if fmt != "avatar"}
         curves = None
     else:
         curves = None if set(paths) <= TRACK_ONLY else animate(track, rig, fps, focus_distance, smooth=not no_filter)
     for fmt, path in paths.items():
         contents.update(WRITERS[fmt](path, track, curves, rig, anim_only))
-    for path in write_files(contents, force):
+    for path in write_files(contents, force, base):
         click.echo(f"wrote {path}")
 
 

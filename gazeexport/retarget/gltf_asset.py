@@ -12,7 +12,7 @@ of the BIN chunk; .gltf: in a new .bin file beside the output), so no existing b
 moves and every original byte of the binary data stays where it was (the trap in
 ``EXT_meshopt_compression``, whose offsets a repacking writer would break). The JSON keeps
 every existing object as it was; the additions are buffer views, accessors, one animation and
-the new buffer length. The one change to an existing object: an animated eye node given as a
+the new buffer length (.gltf: one more buffer). The one change to an existing object: an animated eye node given as a
 ``matrix`` is rewritten as the same translation, rotation and scale, since glTF forbids
 animating a node with a matrix.
 """
@@ -22,11 +22,10 @@ from __future__ import annotations
 import base64
 import copy
 import json
-import os
 import struct
 from dataclasses import dataclass
 from pathlib import Path
-from urllib.parse import quote, unquote, urlparse
+from urllib.parse import unquote, urlparse
 
 import numpy as np
 
@@ -56,14 +55,19 @@ class GltfAsset:
 
 def read_asset(path: Path) -> GltfAsset:
     """Parse and check a .glb/.vrm/.gltf file; InputError (one line) for anything unsafe or broken."""
+    try:
+        data = Path(path).read_bytes()
+    except OSError as error:
+        raise InputError(f"cannot read {path}: {error.strerror}") from None
+    return read_asset_bytes(path, data)
+
+
+def read_asset_bytes(path: Path, data: bytes) -> GltfAsset:
+    """Parse and check an asset's bytes as if read from ``path`` (whose folder holds its files)."""
     path = Path(path)
     container = CONTAINERS.get(path.suffix.lower())
     if container is None:
         raise InputError(f"{path}: a glTF character must be .glb, .vrm or .gltf")
-    try:
-        data = path.read_bytes()
-    except OSError as error:
-        raise InputError(f"cannot read {path}: {error.strerror}") from None
     if container == "glb":
         text, bin_chunk, extra = _split_glb(path, data)
     else:
@@ -253,9 +257,10 @@ def _unique_name(existing: list[dict], wanted: str) -> str:
 def add_animation(asset: GltfAsset, scene: Scene, curves, output: Path, name: str) -> dict[Path, bytes]:
     """The files of a copy of the asset with ``curves`` (AvatarCurves) as one more animation.
 
-    GLB/VRM: one file, the animation's data appended to the BIN chunk. .gltf: the JSON and a
-    new ``<output stem>.bin`` holding only the animation's data; relative URIs of the
-    original's buffers and images are rewritten to reach the same files from ``output``'s folder.
+    GLB/VRM: one file, the animation's data appended to the BIN chunk. .gltf: the JSON, a
+    new ``<output stem>.bin`` holding only the animation's data and, when ``output`` is in
+    another folder, copies of the files the original names (same relative paths), so every
+    URI stays as it was.
     """
     doc = copy.deepcopy(asset.document)
     for key in ("buffers", "bufferViews", "accessors", "animations"):
@@ -295,9 +300,8 @@ def add_animation(asset: GltfAsset, scene: Scene, curves, output: Path, name: st
     doc["animations"].append({"name": _unique_name(doc["animations"], name), "channels": channels, "samplers": samplers})
     doc["buffers"][buffer_index]["byteLength"] = base + len(blob)
     if asset.container == "gltf":
-        _rebase_uris(doc, asset.path.resolve().parent, output.resolve().parent)
         text = (json.dumps(doc, indent=1, ensure_ascii=False) + "\n").encode("utf-8")
-        return {output.with_suffix(".bin"): bytes(blob), output: text}
+        return {**_companions(asset, asset.document, output.parent.resolve()), output.with_suffix(".bin"): bytes(blob), output: text}
     return {output: _glb(doc, original + bytes(blob), asset.extra_chunks)}
 
 
@@ -307,15 +311,20 @@ def _trs_instead_of_matrix(node: dict, scene_node: SceneNode) -> None:
         node.update(translation=list(scene_node.translation), rotation=list(scene_node.rotation), scale=list(scene_node.scale))
 
 
-def _rebase_uris(doc: dict, source: Path, target: Path) -> None:
-    """Make relative buffer and image URIs (checked at read time) reach the same files from ``target``."""
+def _companions(asset: GltfAsset, document: dict, target: Path) -> dict[Path, bytes]:
+    """The files the asset's relative URIs name, copied to the same names under ``target``
+    (nothing when ``target`` is the asset's own folder), so the copy keeps its URIs as they are."""
+    source = asset.path.resolve().parent
     if source == target:
-        return
+        return {}
+    files = {}
     for key in ("buffers", "images"):
-        for item in doc.get(key, [])[: len(doc.get(key, [])) - (1 if key == "buffers" else 0)]:
+        for index, item in enumerate(document.get(key, [])):
             uri = item.get("uri")
-            if isinstance(uri, str) and not uri.startswith("data:"):
-                item["uri"] = quote(Path(os.path.relpath(source / unquote(uri), target)).as_posix())
+            local = local_file(asset, uri, f"{key[:-1]} {index}") if isinstance(uri, str) else None
+            if local is not None and local.is_file():
+                files[target / local.relative_to(source)] = local.read_bytes()
+    return files
 
 
 def _glb(doc: dict, bin_data: bytes, extra_chunks: bytes) -> bytes:

@@ -12,7 +12,7 @@ left for the left eye and its right for the right eye.
   turn the right way, and the animation is relative to the rest pose.
 - Morphs (ARKit): eyeLookOut/In/Up/Down{Side} = the mapped angles as weights.
 - Expressions (VRM lookAt type expression): lookLeft/Right/Up/Down from the shared
-  (cyclopean) gaze, as VRM's lookAt does.
+  (cyclopean) gaze, as VRM's lookAt does (horizontal both ways through the outward map).
 - Blinks: the lid closure (gazeexport.blink) times each bind's weight.
 A morph target driven by several channels takes the largest value; targets not driven keep
 their rest weights for the clip.
@@ -82,8 +82,8 @@ def retarget(behaviour: Behaviour, character: Character, scene: Scene, focus_m: 
             channels[f"eyeLookUp{side}"] = np.clip(pitch_out, 0.0, None)
             channels[f"eyeLookDown{side}"] = np.clip(-pitch_out, 0.0, None)
     if character.gaze_by == "expressions":
-        # VRM's lookAt: one gaze for both eyes, outward range for the left, as the left eye sees it.
-        yaw = _mapped(behaviour.yaw, ranges["outward"], ranges["inward"])
+        # VRM's lookAt: one gaze for both eyes; expressions use the outward map both ways (as the VRM runtimes do).
+        yaw = _mapped(behaviour.yaw, ranges["outward"], ranges["outward"])
         pitch = _mapped(behaviour.pitch, ranges["up"], ranges["down"])
         channels.update(lookLeft=np.clip(yaw, 0, None), lookRight=np.clip(-yaw, 0, None), lookUp=np.clip(pitch, 0, None), lookDown=np.clip(-pitch, 0, None))
     weights: dict[int, np.ndarray] = {}
