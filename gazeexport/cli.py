@@ -9,6 +9,7 @@ from pathlib import Path
 import click
 
 import rigs
+from rigs.profile import load_profiles
 from gan.labels import TRAITS
 
 from . import __version__
@@ -238,13 +239,17 @@ def validate(files) -> int:
 
 @cli.command(name="rigs")
 def list_rigs() -> None:
-    """List the built-in rigs and the channels they animate."""
+    """List the built-in rigs and the rig profiles for your own characters."""
     for name in rigs.BUILT_IN:
         rig = rigs.load_rig(name)
         click.echo(f"{name}: joints {', '.join(j.name for j in rig.joints)}")
         for mesh in rig.meshes:
             click.echo(f"  mesh {mesh.name}: {len(mesh.primitives)} primitives, morph targets: {', '.join(mesh.target_names) or 'none'}")
         click.echo(f"  pupil {rig.pupil_range_mm[0]:g}-{rig.pupil_range_mm[1]:g} mm; lids follow up to {rig.look_pitch_deg:g} deg of pitch")
+    click.echo("profiles for --rig CHARACTER (rigs/profiles; --profile auto tries them in this order):")
+    for name, profile in load_profiles().items():
+        channels = sorted({*profile.joints, *profile.joint_patterns, *profile.morphs, *profile.morph_patterns})
+        click.echo(f"  {name}: {profile.family}; gaze by {profile.gaze_by}; channels {', '.join(channels)}")
 
 
 def main(argv: list[str] | None = None) -> int:

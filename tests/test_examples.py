@@ -42,3 +42,18 @@ def test_sample_api_example(tmp_path):
     result = subprocess.run([sys.executable, str(REPO / "examples" / "sample_api.py"), "clip.glb"], cwd=tmp_path, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
     assert validate_file(tmp_path / "clip.glb").count("error") == 0
+
+
+def test_retarget_api_example(tmp_path):
+    from conftest import synthetic_track, write_synthetic
+    from gazeexport.retarget import gltf_asset
+    from gazeexport.track import track_csv_bytes
+
+    write_synthetic(tmp_path, "character", formats=("glb",))
+    (tmp_path / "track.csv").write_bytes(track_csv_bytes(synthetic_track()))
+    script = [sys.executable, str(REPO / "examples" / "retarget_api.py"), "track.csv", "character.glb", "out.glb"]
+    result = subprocess.run(script, cwd=tmp_path, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert "LeftEye: node 'LeftEye'" in result.stdout
+    animations = gltf_asset.read_asset(tmp_path / "out.glb").document["animations"]
+    assert [a["name"] for a in animations] == ["character", "out"]

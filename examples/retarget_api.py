@@ -1,0 +1,20 @@
+"""Put a gaze track on your own character from Python, without the CLI.
+
+Usage: python examples/retarget_api.py TRACK.csv CHARACTER.glb OUT.glb [LeftEye=NODE ...]
+(also .vrm, .gltf; a .usda/.usdc/.usdz character gives a USD layer over it: OUT.usda)
+"""
+
+import sys
+from pathlib import Path
+
+from gazeexport.atomic import write_files
+from gazeexport.retarget.avatar import avatar_files, load_avatar
+from gazeexport.retarget.mapping import parse_maps
+from gazeexport.track import read_track_csv
+
+track_csv, character, output, *maps = sys.argv[1:]
+avatar = load_avatar(Path(character), profile="auto", maps=parse_maps(maps))
+print("\n".join(avatar.character.report))  # what was found and mapped, and what could not be animated
+files = avatar_files(avatar, read_track_csv(Path(track_csv)), Path(output), fps=60.0, focus_m=1.5)
+for path in write_files(files, base=Path(output).parent):
+    print(f"wrote {path}")
