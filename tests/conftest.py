@@ -7,6 +7,10 @@ developer machine without it, and fails when CI=true (CI installs them all).
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +28,39 @@ def require(available: bool, what: str) -> None:
     if os.environ.get("CI") == "true":
         pytest.fail(f"{what} is required in CI but is not available")
     pytest.skip(f"{what} is not available here")
+
+
+@cache
+def bpy_importable() -> bool:
+    """Whether this Python can import bpy (Blender as a module), checked in a child process."""
+    return subprocess.run([sys.executable, "-c", "import bpy"], capture_output=True).returncode == 0
+
+
+AVATAR_BUILDER = REPO / "tests" / "clients" / "build_avatar.py"
+AVATAR_FAMILIES = {"readyplayerme": "glb", "vrm1": "vrm", "vrm0": "vrm", "arkit": "glb", "mixamo": "glb",
+                   "generic": "glb", "custom": "glb", "noeyes": "glb", "skinned_eyes": "glb"}
+"""The families tests/clients/build_avatar.py builds, and the extension each is written with."""
+
+
+def build_avatar(family: str, path: Path) -> Path:
+    """Build one avatar with Blender (tests/clients/build_avatar.py); its truth is beside it, path + '.truth.json'."""
+    result = subprocess.run([sys.executable, str(AVATAR_BUILDER), family, str(path)], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, f"building {family} failed:\n{result.stderr[-3000:]}"
+    return path
+
+
+@pytest.fixture(scope="session")
+def avatar_files(tmp_path_factory) -> dict[str, Path]:
+    """Every family's avatar, built once per session by Blender's glTF exporter: family -> .glb / .vrm path.
+
+    The ground truth of each is at Path(str(path) + ".truth.json") (see build_avatar.py's truth()).
+    Treat the files as read-only: other tests share them.
+    """
+    require(bpy_importable(), "bpy (Blender 4.5 as a Python module)")
+    folder = tmp_path_factory.mktemp("avatars")
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        paths = pool.map(lambda item: build_avatar(item[0], folder / f"{item[0]}.{item[1]}"), AVATAR_FAMILIES.items())
+        return dict(zip(AVATAR_FAMILIES, paths))
 
 
 @pytest.fixture(scope="session")
