@@ -5,8 +5,8 @@ A profile maps the channels of DESIGN.md (joints ``LeftEye``, ``RightEye``; morp
 names a family uses. ``source`` says where names are looked up:
 - ``names``: node names and morph target names in the file; ``joints`` / ``morphs`` list exact
   candidates in order of preference, ``joint_patterns`` / ``morph_patterns`` regular
-  expressions (case-insensitive, matched against the whole name after a ``prefix:`` or
-  ``prefix|`` namespace);
+  expressions (case-insensitive, matched against the whole name, with or without a
+  ``prefix:`` or ``prefix|`` namespace);
 - ``vrm1`` / ``vrm0``: VRM humanoid bone names and expression (blend shape) preset names.
 ``gaze.by`` is ``bones`` (turn eye joints, ``limits`` in degrees), ``morphs`` (ARKit eyeLook*
 weights reaching 1 at ``horizontal`` / ``vertical`` degrees) or ``lookAt`` (as the VRM file says).

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import REPO, require, synthetic_track
+from conftest import REPO, bpy_importable, require, synthetic_track
 from gazeexport.animate import animate
 from gazeexport.cli import main
 from gazeexport.gaze import converge, device_to_directions
@@ -32,24 +32,20 @@ CLIENTS = REPO / "tests" / "clients"
 
 
 @cache
-def bpy_available() -> bool:
-    return subprocess.run([sys.executable, "-c", "import bpy"], capture_output=True).returncode == 0
-
-
-@cache
 def chromium_available() -> bool:
     return bool(shutil.which("node")) and Path("/usr/bin/chromium").exists() and (REPO / "node_modules" / "three").is_dir() and (REPO / "node_modules" / "playwright-core").is_dir()
 
 
-def probe(client: str, path: Path, times: list[float]) -> list[dict]:
-    """Run one client probe; its samples, in the order of ``times``."""
+def probe(client: str, path: Path, times: list[float], animation: str | None = None) -> list[dict]:
+    """Run one client probe (playing only ``animation`` when given); its samples, in the order of ``times``."""
     if client == "blender":
-        require(bpy_available(), "bpy (Blender 4.5 as a Python module)")
+        require(bpy_importable(), "bpy (Blender 4.5 as a Python module)")
         command = [sys.executable, str(CLIENTS / "blender_probe.py")]
     else:
         require(chromium_available(), "node, Debian's chromium and npm packages three + playwright-core")
         command = ["node", str(CLIENTS / "threejs_probe.mjs")]
-    result = subprocess.run([*command, str(path), json.dumps(times)], capture_output=True, text=True, timeout=300, cwd=REPO)
+    only = ["--animation", animation] if animation else []
+    result = subprocess.run([*command, str(path), json.dumps(times), *only], capture_output=True, text=True, timeout=300, cwd=REPO)
     assert result.returncode == 0, result.stderr[-2000:]
     return json.loads(result.stdout)["samples"]
 

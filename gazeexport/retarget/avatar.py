@@ -8,7 +8,7 @@ file, .gltf from a .gltf, a USD layer from a USD stage.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..animate import bake, check_focus
@@ -78,9 +78,14 @@ def _load_usd(path: Path, profile: str, maps: dict[str, str] | None) -> Avatar:
     found, errors = [], []
     for character, scene in usd_asset.read_usd_characters(path):
         try:
-            found.append(Avatar(path, character, scene, character_for(scene, profile, maps, source=f"{path.name} {character.skeleton}")))
+            mapped = character_for(scene, profile, maps, source=f"{path.name} {character.skeleton}")
         except InputError as error:
             errors.append(error)
+            continue
+        if character.existing_animation is not None:
+            note = f"animation source: {character.existing_animation} is replaced by the new Gaze in the composed stage (it stays in {path.name})"
+            mapped = replace(mapped, report=(*mapped.report, note))
+        found.append(Avatar(path, character, scene, mapped))
     if not found:
         raise errors[0]
     if len(found) > 1:

@@ -208,6 +208,7 @@ def scene_of(asset: GltfAsset) -> Scene:
                 raise InputError(f"{asset.path}: the node tree has a cycle through node {at}")
             seen.add(at)
             at = parents[at]
+    joints = {j for skin in doc.get("skins", []) if isinstance(skin, dict) for j in skin.get("joints", []) if isinstance(j, int)}
     result = []
     for index, node in enumerate(nodes):
         translation, rotation, scale = node_trs(node, asset, index)
@@ -220,7 +221,8 @@ def scene_of(asset: GltfAsset) -> Scene:
         result.append(SceneNode(
             name=str(node.get("name", f"node{index}")), parent=parents.get(index),
             translation=translation, rotation=rotation, scale=scale, targets=targets, weights=defaults,
-            skinned="skin" in node and mesh is not None, mesh=mesh if isinstance(mesh, int) else None, key=index,
+            skinned="skin" in node and mesh is not None, mesh=mesh if isinstance(mesh, int) else None,
+            joint=index in joints, key=index,
         ))
     return Scene(tuple(result), doc.get("extensions", {}) if isinstance(doc.get("extensions"), dict) else {})
 

@@ -213,6 +213,11 @@ def _eye_joint(scene: Scene, profile: Profile, ext: dict, semantic: str, maps: d
     else:
         hits, how = _joint_hits(scene, profile, ext, semantic)
     movable = [i for i in hits if not scene.nodes[i].skinned]
+    # An eyeball mesh parented to an eye bone matches the same names: the bone wins.
+    for preferred in ([i for i in movable if scene.nodes[i].joint], [i for i in movable if scene.nodes[i].mesh is None]):
+        if preferred:
+            movable = preferred
+            break
     if len(movable) == 1:
         return movable[0]
     if len(movable) > 1:
@@ -236,7 +241,7 @@ def _joint_hits(scene: Scene, profile: Profile, ext: dict, semantic: str) -> tup
         if scene.find(name):
             return scene.find(name), f"name {name}"
     patterns = profile.joint_patterns.get(semantic, ())
-    hits = [i for i, node in enumerate(scene.nodes) if any(p.fullmatch(bare_name(node.name)) for p in patterns)]
+    hits = [i for i, node in enumerate(scene.nodes) if any(p.fullmatch(node.name) or p.fullmatch(bare_name(node.name)) for p in patterns)]
     return hits, "names " + " / ".join([*profile.joints.get(semantic, ()), *(p.pattern for p in patterns)])
 
 
@@ -273,7 +278,7 @@ def _morph_drives(scene: Scene, profile: Profile, ext: dict, channel: str, maps:
         targets = list(dict.fromkeys(t for node in scene.nodes for t in node.targets))
         for pattern in profile.morph_patterns.get(channel, ()):
             for name in targets:
-                if pattern.fullmatch(bare_name(name)):
+                if pattern.fullmatch(name) or pattern.fullmatch(bare_name(name)):
                     return _morph_drives(scene, profile, ext, channel, {}, only=name)
     return None
 

@@ -64,15 +64,22 @@ def eye_angles(behaviour: Behaviour, character: Character, focus_m: float) -> di
             for side, d in directions.items()}
 
 
+def mapped_angles(behaviour: Behaviour, character: Character, focus_m: float) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """side -> (yaw, pitch) of each eye after the ranges: degrees (bones) or signed weights (morphs)."""
+    ranges, result = character.ranges, {}
+    for side, (yaw, pitch) in eye_angles(behaviour, character, focus_m).items():
+        # yaw > 0 turns toward the character's left: outward for the left eye, inward for the right.
+        toward_left = (ranges["outward"], ranges["inward"]) if side == "Left" else (ranges["inward"], ranges["outward"])
+        result[side] = _mapped(yaw, *toward_left), _mapped(pitch, ranges["up"], ranges["down"])
+    return result
+
+
 def retarget(behaviour: Behaviour, character: Character, scene: Scene, focus_m: float = 1.5) -> AvatarCurves:
     """Bake the behaviour onto the character's eye joints and morph targets."""
     ranges = character.ranges
     channels: dict[str, np.ndarray] = {"eyeBlinkLeft": behaviour.closure, "eyeBlinkRight": behaviour.closure}
     rotations: dict[int, np.ndarray] = {}
-    for side, (yaw, pitch) in eye_angles(behaviour, character, focus_m).items():
-        # yaw > 0 turns toward the character's left: outward for the left eye, inward for the right.
-        toward_left = (ranges["outward"], ranges["inward"]) if side == "Left" else (ranges["inward"], ranges["outward"])
-        yaw_out, pitch_out = _mapped(yaw, *toward_left), _mapped(pitch, ranges["up"], ranges["down"])
+    for side, (yaw_out, pitch_out) in mapped_angles(behaviour, character, focus_m).items():
         if character.gaze_by == "bones":
             rotations[character.eyes[side]] = _joint_rotations(yaw_out, pitch_out, character, scene, character.eyes[side])
         elif character.gaze_by == "morphs":

@@ -19,7 +19,8 @@ class SceneNode:
     """One node. ``targets``: morph target names of the mesh it holds (empty when none) and
     ``weights`` their rest weights;
     ``skinned``: it holds a skinned mesh (glTF ignores such a node's own transform);
-    ``mesh``: the file's mesh index (glTF) or None; ``key``: how the writer finds it again."""
+    ``mesh``: the file's mesh index (glTF) or None; ``joint``: a joint of a skin or skeleton;
+    ``key``: how the writer finds it again."""
 
     name: str
     parent: int | None
@@ -30,6 +31,7 @@ class SceneNode:
     weights: tuple[float, ...] = ()
     skinned: bool = False
     mesh: int | None = None
+    joint: bool = False
     key: object = None
 
 

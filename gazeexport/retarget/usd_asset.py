@@ -80,7 +80,7 @@ def _character(path: Path, stage: Usd.Stage, skeleton: UsdSkel.Skeleton, up, uni
     nodes = [_node(path, skeleton.GetPrim().GetName(), None, root_world, key=str(skeleton.GetPath()))]
     for index, token in enumerate(joints):
         parent = topology.GetParent(index)
-        nodes.append(_node(path, token.rsplit("/", 1)[-1], 0 if parent < 0 else parent + 1, local[index], key=token))
+        nodes.append(_node(path, token.rsplit("/", 1)[-1], 0 if parent < 0 else parent + 1, local[index], key=token, joint=True))
     for prim in stage.Traverse():
         binding = UsdSkel.BindingAPI(prim)
         if prim.IsA(UsdGeom.Mesh) and prim.HasAPI(UsdSkel.BindingAPI) and binding.GetInheritedSkeleton().GetPath() == skeleton.GetPath():
@@ -104,12 +104,12 @@ def _rest_transforms(path: Path, skeleton: UsdSkel.Skeleton, topology: UsdSkel.T
     return np.array([world[i] if topology.GetParent(i) < 0 else np.linalg.inv(world[topology.GetParent(i)]) @ world[i] for i in range(count)])
 
 
-def _node(path: Path, name: str, parent: int | None, matrix: np.ndarray, key: str) -> SceneNode:
+def _node(path: Path, name: str, parent: int | None, matrix: np.ndarray, key: str, joint: bool = False) -> SceneNode:
     try:
         translation, rotation, scale = decompose(matrix)
     except ValueError as error:
         raise InputError(f"{path}: joint {name!r} has a rest transform with {error}; it cannot be animated") from None
-    return SceneNode(name, parent, translation, rotation, scale, key=key)
+    return SceneNode(name, parent, translation, rotation, scale, joint=joint, key=key)
 
 
 def layer_files(character: UsdCharacter, scene: Scene, mapped: Character, curves, output: Path, flatten: bool = False) -> dict[Path, bytes]:
@@ -121,9 +121,11 @@ def layer_files(character: UsdCharacter, scene: Scene, mapped: Character, curves
         layer_path = Path(folder) / f"layer{'.usda' if suffix == '.usdz' else suffix if suffix != '.usd' else '.usdc'}"
         layer = Sdf.Layer.CreateNew(str(layer_path))
         reference = character.path.resolve()
-        layer.subLayerPaths.append(str(reference) if flatten or suffix == ".usdz" else os.path.relpath(reference, output.resolve().parent))
+        layer.subLayerPaths.append(str(reference))  # absolute while authoring: the layer sits in a temporary folder
         stage = Usd.Stage.Open(layer)
         _author(stage, character, scene, mapped, curves)
+        if not (flatten or suffix == ".usdz"):
+            layer.subLayerPaths[0] = Path(os.path.relpath(reference, output.resolve().parent)).as_posix()
         if flatten or suffix == ".usdz":
             flat = Path(folder) / f"flat{'.usdc' if suffix in ('.usdz', '.usd') else suffix}"
             stage.Flatten().Export(str(flat))

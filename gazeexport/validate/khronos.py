@@ -42,19 +42,27 @@ def unavailable_reason() -> str | None:
     return None
 
 
+def run(path: Path) -> dict:
+    """The validator's JSON report ({"version", "issues": {..., "messages": [{"code", "severity", ...}]}});
+    RuntimeError with its last line of stderr when it fails."""
+    environment = dict(os.environ, NODE_PATH=str(node_modules()))
+    result = subprocess.run(["node", str(SCRIPT), str(path)], capture_output=True, text=True, env=environment, timeout=600)
+    if result.returncode != 0:
+        raise RuntimeError((result.stderr.strip().splitlines() or ["no message"])[-1])
+    return json.loads(result.stdout)
+
+
 def check(path: Path, report: FileReport) -> bool:
     """Add the validator's messages to the report; False (and a note) when it could not run."""
     reason = unavailable_reason()
     if reason:
         report.add("info", "Khronos glTF-Validator", f"not run: {reason}")
         return False
-    environment = dict(os.environ, NODE_PATH=str(node_modules()))
-    result = subprocess.run(["node", str(SCRIPT), str(path)], capture_output=True, text=True, env=environment, timeout=600)
-    if result.returncode != 0:
-        last_line = (result.stderr.strip().splitlines() or ["no message"])[-1]
-        report.add("error", "Khronos glTF-Validator", f"failed to run: {last_line}")
+    try:
+        output = run(path)
+    except RuntimeError as error:
+        report.add("error", "Khronos glTF-Validator", f"failed to run: {error}")
         return True
-    output = json.loads(result.stdout)
     source = f"Khronos glTF-Validator {output['version']}"
     issues = output["issues"]
     report.checkers.append(f"{source}: {issues['numErrors']} errors, {issues['numWarnings']} warnings, {issues['numInfos']} infos, {issues['numHints']} hints")

@@ -59,7 +59,7 @@ def _our_checks(stage: Usd.Stage, report: FileReport) -> None:
     if not stage.GetDefaultPrim():
         add("error", "no defaultPrim: a reference to the file composes nothing")
     if UsdGeom.GetStageUpAxis(stage) != UsdGeom.Tokens.y or UsdGeom.GetStageMetersPerUnit(stage) != 1.0:
-        add("warning", "the stage is not Y-up in metres (gazeexport writes upAxis Y, metersPerUnit 1)")
+        add("info", f"upAxis {UsdGeom.GetStageUpAxis(stage)}, metersPerUnit {UsdGeom.GetStageMetersPerUnit(stage):g} (a layer over a character keeps the character's)")
     if stage.GetTimeCodesPerSecond() != stage.GetFramesPerSecond():
         add("warning", "timeCodesPerSecond differs from framesPerSecond")
     if not (stage.HasAuthoredMetadata("startTimeCode") and stage.HasAuthoredMetadata("endTimeCode")):

@@ -1,0 +1,244 @@
+"""Every avatar family round-trips: Blender-exported characters get the gaze added, and real
+clients play it.
+
+For each family built by tests/clients/build_avatar.py (Blender's glTF exporter; VRM
+extensions added as a VRM exporter would), ``gazeexport export --rig`` writes a copy with one
+animation. Checked: the mapping (profile, driven targets, the character's frame against the
+builder's ground truth), every original byte and JSON object still there, the Khronos
+validator (no errors, no warning the original did not have), and Blender's importer and
+three.js: with only our animation playing, the deformed pupils point where the gaze says
+(bones: within 0.05 deg; ARKit morph eyes: where the blended shapes put them within 0.05 deg,
+and within 2 deg of the gaze, since blended vertices travel on chords, not arcs) and the
+morph weights are the written ones.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import require, synthetic_track
+from test_clients import probe
+from gazeexport.animate import bake
+from gazeexport.cli import main
+from gazeexport.gaze import angles_to_directions
+from gazeexport.retarget import gltf_asset
+from gazeexport.retarget.avatar import load_avatar
+from gazeexport.retarget.motion import mapped_angles, retarget
+from gazeexport.track import track_csv_bytes
+from gazeexport.validate import khronos
+
+MAPS = {"custom": ["LeftEye=Bone_017", "RightEye=Bone_018", "eyeBlinkLeft=Close_Both", "eyeBlinkRight=Close_Both"]}
+FAMILY = {"readyplayerme": "Ready Player Me", "vrm1": "VRM 1.0", "vrm0": "VRM 0.x", "arkit": "ARKit blendshapes",
+          "mixamo": "Mixamo / Adobe Fuse", "generic": "generic (name patterns)", "custom": "generic (name patterns)"}
+DRIVEN = {  # the morph targets each family's gaze animation drives
+    "readyplayerme": {"eyeBlinkLeft", "eyeBlinkRight"},  # never its eyeLook* (they also move the eyeballs)
+    "vrm1": {"Fcl_EYE_Close_L", "Fcl_EYE_Close_R"},  # blinkLeft / blinkRight binds; look expressions left alone
+    "vrm0": {"Fcl_EYE_Close"},  # blink_r binds nothing, so both eyes use "blink"
+    "arkit": {f"eyeLook{d}{s}" for d in ("Up", "Down", "In", "Out") for s in ("Left", "Right")} | {"eyeBlinkLeft", "eyeBlinkRight"},
+    "mixamo": set(),
+    "generic": {"blink.L", "blink.R"},
+    "custom": {"Close_Both"},
+}
+BONE_TOLERANCE_DEG = 0.05
+MORPH_TOLERANCE_DEG = 2.0
+WEIGHT_TOLERANCE = 0.02
+
+
+def truth_of(path) -> dict:
+    return json.loads(open(f"{path}.truth.json").read())
+
+
+@pytest.fixture(scope="module")
+def retargeted(avatar_files, tmp_path_factory):
+    """family -> (character file, output file), with the synthetic track exported unfiltered."""
+    folder = tmp_path_factory.mktemp("retargeted")
+    (folder / "track.csv").write_bytes(track_csv_bytes(synthetic_track()))
+    result = {}
+    for family in FAMILY:
+        source = avatar_files[family]
+        output = folder / f"{family}_gaze{source.suffix}"
+        maps = [arg for item in MAPS.get(family, []) for arg in ("--map", item)]
+        assert main(["export", str(folder / "track.csv"), "--rig", str(source), "-o", str(output), "--no-filter", *maps]) == 0
+        result[family] = source, output
+    return result
+
+
+def _maps(family):
+    return dict(item.split("=") for item in MAPS.get(family, []))
+
+
+@pytest.mark.parametrize("family", FAMILY)
+def test_each_family_maps_to_its_own_channels_and_frame(family, retargeted):
+    source, _ = retargeted[family]
+    avatar, truth = load_avatar(source, maps=_maps(family)), truth_of(source)
+    character = avatar.character
+    assert character.family == FAMILY[family]
+    assert {avatar.scene.nodes[d.node].targets[d.target] for d in character.morphs} == DRIVEN[family]
+    np.testing.assert_allclose(character.frame, np.stack([truth["left"], truth["up"], truth["forward"]], axis=1), atol=1e-4)
+    if character.eyes:
+        for side in ("Left", "Right"):
+            assert avatar.scene.nodes[character.eyes[side]].name == truth["eyes"][side.lower()]["joint"]
+            np.testing.assert_allclose(character.centres[side], truth["eyes"][side.lower()]["centre"], atol=5e-4)
+
+
+@pytest.mark.parametrize("family", FAMILY)
+def test_the_copy_keeps_every_original_byte_and_object(family, retargeted):
+    source, output = retargeted[family]
+    before, after = gltf_asset.read_asset(source), gltf_asset.read_asset(output)
+    assert after.bin_chunk[: len(before.bin_chunk)] == before.bin_chunk
+    for key, value in before.document.items():
+        if key in ("bufferViews", "accessors", "animations"):
+            assert after.document[key][: len(value)] == value
+        elif key == "buffers":
+            assert [{k: v for k, v in b.items() if k != "byteLength"} for b in after.document[key]] == [{k: v for k, v in b.items() if k != "byteLength"} for b in value]
+        else:
+            assert after.document[key] == value, key  # nodes, meshes, skins, materials, textures, extensions (VRM's) ...
+    assert [a["name"] for a in after.document["animations"]] == [*truth_of(source)["animations"], output.stem]
+
+
+@pytest.mark.parametrize("family", FAMILY)
+def test_the_copy_passes_the_khronos_validator_as_the_original_did(family, retargeted):
+    reason = khronos.unavailable_reason()
+    require(reason is None, f"the Khronos glTF-Validator ({reason})")
+    source, output = retargeted[family]
+    ours, theirs = khronos.run(output)["issues"], khronos.run(source)["issues"]
+    assert ours["numErrors"] == 0
+    warnings = lambda issues: {m["code"] for m in issues["messages"] if m["severity"] == 1}  # noqa: E731
+    assert warnings(ours) <= warnings(theirs), warnings(ours) - warnings(theirs)
+
+
+def _angle(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1))))
+
+
+def _probe_frames(behaviour) -> list[int]:
+    """First, last, a third in, both sides of the largest saccade, and up to three mid-blink frames."""
+    blinking = np.flatnonzero((behaviour.closure > 0.05) & (behaviour.closure < 0.95))
+    saccade = int(np.argmax(np.abs(np.diff(behaviour.yaw)) + np.abs(np.diff(behaviour.pitch))))
+    count = len(behaviour.times)
+    return sorted({0, count - 1, count // 3, saccade, saccade + 1, *blinking[:: max(1, len(blinking) // 3)][:3].tolist()})
+
+
+@pytest.mark.parametrize("client", ["blender", "threejs"])
+@pytest.mark.parametrize("family", FAMILY)
+def test_clients_play_the_gaze_on_each_family(client, family, retargeted):
+    source, output = retargeted[family]
+    avatar, truth = load_avatar(source, maps=_maps(family)), truth_of(source)
+    track = synthetic_track()
+    behaviour = bake(track, 60.0, smooth=False)
+    curves = retarget(behaviour, avatar.character, avatar.scene, 1.5)
+    frames = _probe_frames(behaviour)
+    samples = probe(client, output, [float(behaviour.times[f]) for f in frames], animation=output.stem)
+    angles = mapped_angles(behaviour, avatar.character, 1.5)
+    frame_matrix = np.stack([truth["left"], truth["up"], truth["forward"]], axis=1)
+    bones = avatar.character.gaze_by == "bones"
+    for frame, sample in zip(frames, samples):
+        for side in ("Left", "Right"):
+            yaw, pitch = (a[frame] for a in angles[side])
+            if not bones:  # ARKit: the weights' angles (weight 1 at 30 deg sideways, 25 deg up/down)
+                yaw, pitch = yaw * 30.0, pitch * 25.0
+            gaze = frame_matrix @ angles_to_directions(np.array([yaw]), np.array([pitch]))[0]
+            seen = np.array(sample["pupils"][side.lower()]) - np.array(sample["eye_centres"][side.lower()])
+            if bones:
+                assert _angle(seen, gaze) < BONE_TOLERANCE_DEG, f"{client} {family}: {side} eye off by {_angle(seen, gaze):.3f} deg at frame {frame}"
+            else:
+                # Blended morphs move the pupil along chords: exactly rest + sum of w x (shape at 1 - rest) ...
+                forward = np.array(truth["forward"])
+                blend = forward + sum(sample["weights"][name] * (np.array(look["direction"]) - forward)
+                                      for name, look in truth["look_morphs"].items() if look["side"] == side.lower())
+                assert _angle(seen, blend) < BONE_TOLERANCE_DEG, f"{client} {family}: {side} pupil not where the weights put it ({_angle(seen, blend):.3f} deg)"
+                # ... which stays near the requested gaze (chords are shorter than arcs)
+                assert _angle(seen, gaze) < MORPH_TOLERANCE_DEG, f"{client} {family}: {side} eye off by {_angle(seen, gaze):.3f} deg at frame {frame}"
+        for node, weights in curves.weights.items():
+            for target, name in enumerate(avatar.scene.nodes[node].targets):
+                if name in DRIVEN[family]:
+                    assert sample["weights"][name] == pytest.approx(weights[frame, target], abs=WEIGHT_TOLERANCE), f"{client} {family}: {name} at frame {frame}"
+    blinks = [name for name in DRIVEN[family] if "Look" not in name]
+    if blinks:  # the probed frames include closing lids, so the weights check above is not vacuous
+        assert max(sample["weights"][name] for sample in samples for name in blinks) > 0.3
+
+
+@pytest.mark.parametrize("family, message", [
+    ("noeyes", "found no eyes to animate"),
+    ("skinned_eyes", "holds a skinned mesh"),
+    ("custom", "--map LeftEye=NODE"),
+])
+def test_families_without_turnable_eyes_are_refused_with_one_line(family, message, avatar_files, tmp_path, capsys):
+    (tmp_path / "track.csv").write_bytes(track_csv_bytes(synthetic_track()))
+    code = main(["export", str(tmp_path / "track.csv"), "--rig", str(avatar_files[family]), "-o", str(tmp_path / "out.glb")])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and err.count("\n") == 1
+    assert not (tmp_path / "out.glb").exists()
+
+
+def test_vrm_extension_blinks_are_plain_gltf_weights(retargeted):
+    """VRM blinks play in any glTF engine: our animation drives the morph targets the expressions bind."""
+    for family in ("vrm0", "vrm1"):
+        _, output = retargeted[family]
+        document = gltf_asset.read_asset(output).document
+        animation = document["animations"][-1]
+        paths = {(document["nodes"][c["target"]["node"]]["name"], c["target"]["path"]) for c in animation["channels"]}
+        assert ("Face", "weights") in paths and "extensionsRequired" not in document
+        assert json.dumps(document["extensions"]) == json.dumps(gltf_asset.read_asset(retargeted[family][0]).document["extensions"])
+
+
+USD_FAMILIES = {"readyplayerme": {"eyeBlinkLeft", "eyeBlinkRight"}, "mixamo": set(),
+                "vrm0": {"Fcl_EYE_Close_L", "Fcl_EYE_Close_R"}}  # as USD it has no VRM extension: the generic profile knows VRoid's names
+# Through Blender's USD exporter and importer the pupils of the character alone, at rest, already point
+# 0.077 deg off its forward (measured on readyplayerme.usda; the glTF at rest: 0.000003 deg), and our
+# gaze on it is off by 0.08-0.09 deg at every probed frame: the USD round trip is held to 0.15 deg.
+USD_TOLERANCE_DEG = 0.15
+TO_USD = """
+import sys, bpy
+bpy.ops.wm.read_factory_settings(use_empty=True)
+bpy.ops.import_scene.gltf(filepath=sys.argv[1])
+bpy.ops.wm.usd_export(filepath=sys.argv[2], export_animation=False)
+"""
+
+
+@pytest.fixture(scope="module")
+def usd_characters(avatar_files, tmp_path_factory):
+    """family -> a UsdSkel character written by Blender's USD exporter (Z-up) from the family's glTF."""
+    import subprocess
+    import sys
+
+    folder = tmp_path_factory.mktemp("usd_characters")
+    result = {}
+    for family in USD_FAMILIES:
+        path = folder / f"{family}.usda"
+        done = subprocess.run([sys.executable, "-c", TO_USD, str(avatar_files[family]), str(path)], capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-2000:]
+        result[family] = path
+    return result
+
+
+@pytest.mark.parametrize("family", USD_FAMILIES)
+def test_blender_plays_our_layer_over_a_blender_usd_character(family, usd_characters, avatar_files, tmp_path):
+    import hashlib
+
+    from gazeexport.validate import validate_file
+
+    character_file = usd_characters[family]
+    digest = hashlib.sha256(character_file.read_bytes()).hexdigest()
+    (tmp_path / "track.csv").write_bytes(track_csv_bytes(synthetic_track()))
+    layer = character_file.with_name(f"{family}_gaze.usda")
+    assert main(["export", str(tmp_path / "track.csv"), "--rig", str(character_file), "-o", str(layer), "--no-filter", "--force"]) == 0
+    assert hashlib.sha256(character_file.read_bytes()).hexdigest() == digest  # the character's file is not edited
+    report = validate_file(layer)
+    assert report.ok and report.count("warning") == 0, report.text()
+    avatar, truth = load_avatar(character_file), truth_of(avatar_files[family])
+    behaviour = bake(synthetic_track(), 60.0, smooth=False)
+    frames = _probe_frames(behaviour)
+    samples = probe("blender", layer, [float(behaviour.times[f]) for f in frames])
+    angles = mapped_angles(behaviour, avatar.character, 1.5)
+    frame_matrix = np.stack([truth["left"], truth["up"], truth["forward"]], axis=1)  # glTF axes, as the probe reports
+    for frame, sample in zip(frames, samples):
+        for side in ("Left", "Right"):
+            gaze = frame_matrix @ angles_to_directions(*(np.array([a[frame]]) for a in angles[side]))[0]
+            seen = np.array(sample["pupils"][side.lower()]) - np.array(sample["eye_centres"][side.lower()])
+            assert _angle(seen, gaze) < USD_TOLERANCE_DEG, f"{family}: {side} eye off by {_angle(seen, gaze):.3f} deg at frame {frame}"
+        for name in USD_FAMILIES[family]:
+            assert sample["weights"][name] == pytest.approx(behaviour.closure[frame], abs=WEIGHT_TOLERANCE)
