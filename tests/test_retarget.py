@@ -262,10 +262,22 @@ def test_arkit_head_without_eye_bones_gazes_by_look_weights():
     scene = _scene_with([("Head", None, 0, names)])
     character = character_for(scene, "auto")
     assert character.family == "ARKit blendshapes" and character.gaze_by == "morphs"
-    weights = dict(zip(names, retarget(behaviour(15.0, -12.5), character, scene, 1e6).weights[0][0]))
-    assert weights["eyeLookOutLeft"] == pytest.approx(0.5, abs=1e-4) and weights["eyeLookInRight"] == pytest.approx(0.5, abs=1e-4)
-    assert weights["eyeLookDownLeft"] == pytest.approx(0.5, abs=1e-4) and weights["eyeLookUpLeft"] == 0
-    assert weights["eyeLookInLeft"] == weights["eyeLookOutRight"] == weights["jawOpen"] == 0
+
+    def blended(weights, side):
+        """Where linearly blended look shapes (30 deg sideways, 25 deg vertical at weight 1) put the pupil."""
+        shape = {"Out": (30 if side == "Left" else -30, 0), "In": (-30 if side == "Left" else 30, 0), "Up": (0, 25), "Down": (0, -25)}
+        forward = np.array([0.0, 0.0, 1.0])
+        point = forward + sum(weights[f"eyeLook{d}{side}"] * (angles_to_directions(np.array([y]), np.array([p]))[0] - forward) for d, (y, p) in shape.items())
+        return point / np.linalg.norm(point)
+
+    for yaw, pitch in ((15.0, -12.5), (30.0, 0.0), (-22.0, 20.0), (5.0, 24.0)):
+        weights = dict(zip(names, retarget(behaviour(yaw, pitch), character, scene, 1e6).weights[0][0]))
+        for side in ("Left", "Right"):
+            np.testing.assert_allclose(blended(weights, side), angles_to_directions(np.array([yaw]), np.array([pitch]))[0], atol=1e-6)  # focus 1e6 m: converging by ~3e-8
+        assert weights["jawOpen"] == 0 and min(weights.values()) >= 0
+    assert weights["eyeLookUpLeft"] > 0 and weights["eyeLookDownLeft"] == 0 and weights["eyeLookOutLeft"] > 0 and weights["eyeLookInLeft"] == 0
+    full = dict(zip(names, retarget(behaviour(30.0, 0.0), character, scene, 1e6).weights[0][0]))
+    assert full["eyeLookOutLeft"] == pytest.approx(1.0) and full["eyeLookInRight"] == pytest.approx(1.0)
 
 
 def test_map_names_what_no_profile_knows():

@@ -7,9 +7,8 @@ animation. Checked: the mapping (profile, driven targets, the character's frame 
 builder's ground truth), every original byte and JSON object still there, the Khronos
 validator (no errors, no warning the original did not have), and Blender's importer and
 three.js: with only our animation playing, the deformed pupils point where the gaze says
-(bones: within 0.05 deg; ARKit morph eyes: where the blended shapes put them within 0.05 deg,
-and within 2 deg of the gaze, since blended vertices travel on chords, not arcs) and the
-morph weights are the written ones.
+within 0.05 deg (ARKit morph eyes: also where the blended shapes put them) and the morph
+weights are the written ones.
 """
 
 from __future__ import annotations
@@ -42,8 +41,7 @@ DRIVEN = {  # the morph targets each family's gaze animation drives
     "generic": {"blink.L", "blink.R"},
     "custom": {"Close_Both"},
 }
-BONE_TOLERANCE_DEG = 0.05
-MORPH_TOLERANCE_DEG = 2.0
+ANGLE_TOLERANCE_DEG = 0.05
 WEIGHT_TOLERANCE = 0.02
 
 
@@ -122,43 +120,46 @@ def _probe_frames(behaviour) -> list[int]:
     return sorted({0, count - 1, count // 3, saccade, saccade + 1, *blinking[:: max(1, len(blinking) // 3)][:3].tolist()})
 
 
+def client_errors(client: str, output, avatar, truth: dict, track, frames: list[int]) -> dict[str, float]:
+    """Worst errors of a client playing the gaze animation in ``output`` at ``frames``, in degrees
+    and weight units: ``gaze`` (pupils against the gaze asked for), ``blend`` (morph-driven eyes:
+    pupils against where the blended shapes put them; 0 for bones), ``weight`` (driven targets)."""
+    behaviour = bake(track, 60.0, smooth=False)
+    curves = retarget(behaviour, avatar.character, avatar.scene, 1.5)
+    samples = probe(client, output, [float(behaviour.times[f]) for f in frames], animation=output.stem)
+    angles = mapped_angles(behaviour, avatar.character, 1.5)
+    frame_matrix = np.stack([truth["left"], truth["up"], truth["forward"]], axis=1)
+    forward = np.array(truth["forward"])
+    by_morphs = avatar.character.gaze_by == "morphs"
+    worst = {"gaze": 0.0, "blend": 0.0, "weight": 0.0}
+    driven = {(d.node, d.target) for d in avatar.character.morphs}
+    for frame, sample in zip(frames, samples):
+        for side in ("Left", "Right"):
+            yaw, pitch = (a[frame] for a in angles[side])
+            gaze = frame_matrix @ angles_to_directions(np.array([yaw]), np.array([pitch]))[0]
+            seen = np.array(sample["pupils"][side.lower()]) - np.array(sample["eye_centres"][side.lower()])
+            worst["gaze"] = max(worst["gaze"], _angle(seen, gaze))
+            if by_morphs:  # blended morphs move the pupil along chords: rest + sum of w x (shape at 1 - rest)
+                blend = forward + sum(sample["weights"][name] * (np.array(look["direction"]) - forward)
+                                      for name, look in truth["look_morphs"].items() if look["side"] == side.lower())
+                worst["blend"] = max(worst["blend"], _angle(seen, blend))
+        for node, target in driven:
+            name = avatar.scene.nodes[node].targets[target]
+            worst["weight"] = max(worst["weight"], abs(sample["weights"][name] - curves.weights[node][frame, target]))
+    return worst
+
+
 @pytest.mark.parametrize("client", ["blender", "threejs"])
 @pytest.mark.parametrize("family", FAMILY)
 def test_clients_play_the_gaze_on_each_family(client, family, retargeted):
     source, output = retargeted[family]
     avatar, truth = load_avatar(source, maps=_maps(family)), truth_of(source)
-    track = synthetic_track()
-    behaviour = bake(track, 60.0, smooth=False)
-    curves = retarget(behaviour, avatar.character, avatar.scene, 1.5)
+    behaviour = bake(synthetic_track(), 60.0, smooth=False)
     frames = _probe_frames(behaviour)
-    samples = probe(client, output, [float(behaviour.times[f]) for f in frames], animation=output.stem)
-    angles = mapped_angles(behaviour, avatar.character, 1.5)
-    frame_matrix = np.stack([truth["left"], truth["up"], truth["forward"]], axis=1)
-    bones = avatar.character.gaze_by == "bones"
-    for frame, sample in zip(frames, samples):
-        for side in ("Left", "Right"):
-            yaw, pitch = (a[frame] for a in angles[side])
-            if not bones:  # ARKit: the weights' angles (weight 1 at 30 deg sideways, 25 deg up/down)
-                yaw, pitch = yaw * 30.0, pitch * 25.0
-            gaze = frame_matrix @ angles_to_directions(np.array([yaw]), np.array([pitch]))[0]
-            seen = np.array(sample["pupils"][side.lower()]) - np.array(sample["eye_centres"][side.lower()])
-            if bones:
-                assert _angle(seen, gaze) < BONE_TOLERANCE_DEG, f"{client} {family}: {side} eye off by {_angle(seen, gaze):.3f} deg at frame {frame}"
-            else:
-                # Blended morphs move the pupil along chords: exactly rest + sum of w x (shape at 1 - rest) ...
-                forward = np.array(truth["forward"])
-                blend = forward + sum(sample["weights"][name] * (np.array(look["direction"]) - forward)
-                                      for name, look in truth["look_morphs"].items() if look["side"] == side.lower())
-                assert _angle(seen, blend) < BONE_TOLERANCE_DEG, f"{client} {family}: {side} pupil not where the weights put it ({_angle(seen, blend):.3f} deg)"
-                # ... which stays near the requested gaze (chords are shorter than arcs)
-                assert _angle(seen, gaze) < MORPH_TOLERANCE_DEG, f"{client} {family}: {side} eye off by {_angle(seen, gaze):.3f} deg at frame {frame}"
-        for node, weights in curves.weights.items():
-            for target, name in enumerate(avatar.scene.nodes[node].targets):
-                if name in DRIVEN[family]:
-                    assert sample["weights"][name] == pytest.approx(weights[frame, target], abs=WEIGHT_TOLERANCE), f"{client} {family}: {name} at frame {frame}"
-    blinks = [name for name in DRIVEN[family] if "Look" not in name]
-    if blinks:  # the probed frames include closing lids, so the weights check above is not vacuous
-        assert max(sample["weights"][name] for sample in samples for name in blinks) > 0.3
+    assert any(0.3 < behaviour.closure[f] < 0.95 for f in frames)  # lids are moving in some probed frames
+    worst = client_errors(client, output, avatar, truth, synthetic_track(), frames)
+    assert worst["gaze"] < ANGLE_TOLERANCE_DEG and worst["blend"] < ANGLE_TOLERANCE_DEG, (client, family, worst)
+    assert worst["weight"] < WEIGHT_TOLERANCE, (client, family, worst)
 
 
 @pytest.mark.parametrize("family, message", [

@@ -10,7 +10,8 @@ along forward, whatever its joint's local axes are. A rig that gazes by morph ta
 Gaze ranges: every direction (outward, inward, up, down) maps an eye angle a (degrees from
 rest) to min(|a|, input_max) / input_max * output: degrees of joint rotation (bones) or a
 morph weight. Profiles' plain ``limits`` are clamps (output = input_max); VRM files give their
-own range maps, which are applied as the VRM specifications define them.
+own range maps, which are applied as the VRM specifications define them. Look-by-morph rigs
+clamp at the angles their shapes reach at weight 1.
 """
 
 from __future__ import annotations
@@ -178,7 +179,8 @@ def _gaze_mode(profile: Profile, ext: dict) -> tuple[str, dict[str, tuple[float,
         return "bones", {k: (float(v), float(v)) for k, v in limits.items()}, "limits " + ", ".join(f"{k} {v:g} deg" for k, v in limits.items())
     if profile.gaze_by == "morphs":
         h, v = float(profile.gaze["horizontal"]), float(profile.gaze["vertical"])
-        return "morphs", {"outward": (h, 1.0), "inward": (h, 1.0), "up": (v, 1.0), "down": (v, 1.0)}, f"weight 1 at {h:g} deg sideways, {v:g} deg up or down"
+        return "morphs", {"outward": (h, h), "inward": (h, h), "up": (v, v), "down": (v, v)}, \
+            f"look shapes taken to turn the eyes {h:g} deg sideways and {v:g} deg up or down at weight 1, eyes kept within those angles"
     if profile.source == "vrm1":
         look = ext.get("lookAt") or {}
         by = "expressions" if look.get("type") == "expression" else "bones"

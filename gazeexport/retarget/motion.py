@@ -10,7 +10,8 @@ left for the left eye and its right for the right eye.
   q = P^-1 D P q_rest, with P the parent's rest world rotation and q_rest the joint's rest
   local rotation. So joints resting in any orientation (gaze along local +Y, rotated heads)
   turn the right way, and the animation is relative to the rest pose.
-- Morphs (ARKit): eyeLookOut/In/Up/Down{Side} = the mapped angles as weights.
+- Morphs (ARKit): eyeLookOut/In/Up/Down{Side} weights that put the pupil on the gaze ray
+  given how linear blend shapes move it (``look_weights``).
 - Expressions (VRM lookAt type expression): lookLeft/Right/Up/Down from the shared
   (cyclopean) gaze, as VRM's lookAt does (horizontal both ways through the outward map).
 - Blinks: the lid closure (gazeexport.blink) times each bind's weight.
@@ -83,11 +84,12 @@ def retarget(behaviour: Behaviour, character: Character, scene: Scene, focus_m: 
         if character.gaze_by == "bones":
             rotations[character.eyes[side]] = _joint_rotations(yaw_out, pitch_out, character, scene, character.eyes[side])
         elif character.gaze_by == "morphs":
-            outward = yaw_out if side == "Left" else -yaw_out
-            channels[f"eyeLookOut{side}"] = np.clip(outward, 0.0, None)
-            channels[f"eyeLookIn{side}"] = np.clip(-outward, 0.0, None)
-            channels[f"eyeLookUp{side}"] = np.clip(pitch_out, 0.0, None)
-            channels[f"eyeLookDown{side}"] = np.clip(-pitch_out, 0.0, None)
+            toward_left, up = look_weights(yaw_out, pitch_out, ranges["outward"][0], ranges["up"][0])
+            outward = toward_left if side == "Left" else -toward_left
+            channels[f"eyeLookOut{side}"] = np.clip(outward, 0.0, 1.0)
+            channels[f"eyeLookIn{side}"] = np.clip(-outward, 0.0, 1.0)
+            channels[f"eyeLookUp{side}"] = np.clip(up, 0.0, 1.0)
+            channels[f"eyeLookDown{side}"] = np.clip(-up, 0.0, 1.0)
     if character.gaze_by == "expressions":
         # VRM's lookAt: one gaze for both eyes; expressions use the outward map both ways (as the VRM runtimes do).
         yaw = _mapped(behaviour.yaw, ranges["outward"], ranges["outward"])
@@ -109,6 +111,19 @@ def rest_weights(node) -> np.ndarray:
     """(T,) rest weights of a node's morph targets (0 where the file gives none or a wrong count)."""
     rest = np.asarray(node.weights, dtype=float)
     return rest if rest.shape == (len(node.targets),) else np.zeros(len(node.targets))
+
+
+def look_weights(yaw: np.ndarray, pitch: np.ndarray, horizontal_deg: float, vertical_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """Signed weights (+ toward the character's left, + up) of the sideways and vertical look
+    shapes that put the pupil on the gaze ray (yaw, pitch degrees), when each shape turns the eye
+    by ``horizontal_deg`` / ``vertical_deg`` at weight 1 and shapes blend linearly (vertices move
+    on chords, not arcs). With t the gaze direction, h and v the shapes' angles:
+    w = t_x / (sin h * d), w_up = t_y / (sin v * d), d = t_z + |t_x| tan(h/2) + |t_y| tan(v/2),
+    the solution of rest + w (side shape - rest) + w_up (vertical shape - rest) = lambda t."""
+    t = angles_to_directions(yaw, pitch)
+    h, v = np.radians(horizontal_deg), np.radians(vertical_deg)
+    denominator = t[:, 2] + np.abs(t[:, 0]) * np.tan(h / 2) + np.abs(t[:, 1]) * np.tan(v / 2)
+    return t[:, 0] / (np.sin(h) * denominator), t[:, 1] / (np.sin(v) * denominator)
 
 
 def _joint_rotations(yaw: np.ndarray, pitch: np.ndarray, character: Character, scene: Scene, node: int) -> np.ndarray:
