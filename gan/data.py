@@ -119,7 +119,8 @@ class Normaliser:
 
     @classmethod
     def fit(cls, windows: np.ndarray) -> "Normaliser":
-        return cls(float(windows[..., 2].min()), float(windows[..., 2].max()))
+        low, high = float(windows[..., 2].min()), float(windows[..., 2].max())
+        return cls(low, max(high, low + 1e-3))  # a constant pupil (tiny data sets) must not divide by zero
 
     def encode(self, windows: np.ndarray) -> np.ndarray:
         """(W, T, 4) raw -> (W, T, 4) in [-1, 1]."""
