@@ -27,22 +27,14 @@ PHASE_WEIGHT = 1.0
 BATCH = 64
 
 
-def _conv_transpose(x: np.ndarray, weight: np.ndarray, bias: np.ndarray, stride: int, padding: int, output_padding: int) -> np.ndarray:
-    """torch.nn.functional.conv_transpose1d for (B, Cin, L) input and (Cin, Cout, K) weight.
-
-    As one matrix product: the input spread out by the stride, padded, cut into kernel-wide
-    windows and multiplied with the flipped kernel.
-    """
-    batch, channels, length = x.shape
+def _conv(x: np.ndarray, weight: np.ndarray, bias: np.ndarray, padding: int) -> np.ndarray:
+    """torch.nn.functional.conv1d (stride 1) for (B, Cin, L) input and (Cout, Cin, K) weight."""
+    batch, channels, _ = x.shape
     kernel = weight.shape[2]
-    spread = np.zeros((batch, channels, (length - 1) * stride + 1), x.dtype)
-    spread[:, :, ::stride] = x
-    edge = kernel - 1 - padding
-    padded = np.pad(spread, ((0, 0), (0, 0), (edge, edge + output_padding)))
+    padded = np.pad(x, ((0, 0), (0, 0), (padding, padding)))
     windows = np.lib.stride_tricks.sliding_window_view(padded, kernel, axis=2)  # (B, Cin, Lout, K)
     columns = windows.transpose(0, 2, 1, 3).reshape(batch * windows.shape[2], channels * kernel)
-    flipped = weight[:, :, ::-1].transpose(0, 2, 1).reshape(channels * kernel, weight.shape[1])
-    return (columns @ flipped).reshape(batch, windows.shape[2], -1).transpose(0, 2, 1) + bias[None, :, None]
+    return (columns @ weight.reshape(weight.shape[0], -1).T).reshape(batch, windows.shape[2], -1).transpose(0, 2, 1) + bias[None, :, None]
 
 
 def _batch_norm(x: np.ndarray, tensors: dict, name: str) -> np.ndarray:
@@ -73,9 +65,11 @@ class NumpyGenerator:
         hidden = dense("noise_dense", noise.astype(np.float32))
         hidden = np.where(hidden > 0, hidden, 0.2 * hidden).reshape(-1, 4, quarter)
         h = np.concatenate([hidden, label], axis=1)
-        h = np.maximum(_batch_norm(_conv_transpose(h, t["deconv1.weight"], t["deconv1.bias"], 1, 7, 0), t, "norm1"), 0)
-        h = np.maximum(_batch_norm(_conv_transpose(h, t["deconv2.weight"], t["deconv2.bias"], 2, 7, 1), t, "norm2"), 0)
-        return np.tanh(_conv_transpose(h, t["deconv3.weight"], t["deconv3.bias"], 2, 7, 1))
+        # a stride-1 transposed convolution is a convolution with the kernel flipped and its channels swapped
+        flipped = np.ascontiguousarray(t["deconv1.weight"].transpose(1, 0, 2)[:, :, ::-1])
+        h = np.maximum(_batch_norm(_conv(h, flipped, t["deconv1.bias"], 7), t, "norm1"), 0)
+        h = np.maximum(_batch_norm(_conv(np.repeat(h, 2, axis=2), t["conv2.weight"], t["conv2.bias"], 7), t, "norm2"), 0)
+        return np.tanh(_conv(np.repeat(h, 2, axis=2), t["conv3.weight"], t["conv3.bias"], 7))
 
     def windows(self, noise: np.ndarray, labels: np.ndarray) -> np.ndarray:
         """(W, T, 4) channels for (W, latent) noise, in batches."""

@@ -1,9 +1,13 @@
 """The conditional GAN of the seed paper (PAPER.md), in PyTorch.
 
 Generator: noise (100) -> dense -> (4, T/4), LeakyReLU; label embedding (50) -> dense ->
-(4, T/4); concatenated (8 channels) -> ConvTranspose1d 128 (stride 1) -> 64 (stride 2) ->
-4 (stride 2), kernel 15, batch norm + ReLU between, tanh out: (4, T) channels x, y, pupil,
-blink closure, all in [-1, 1].
+(4, T/4); concatenated (8 channels) -> ConvTranspose1d 128 (stride 1) -> 64 -> 4, kernel 15,
+batch norm + ReLU between, tanh out: (4, T) channels x, y, pupil, blink closure, all in
+[-1, 1]. Where the paper doubles the length with stride-2 transposed convolutions, we double
+it by nearest-neighbour upsampling followed by a convolution (Odena et al. 2016): strided
+transposed convolutions leave a period-2 "checkerboard" pattern, here a frame-to-frame
+oscillation of the gaze (after 6 epochs: median step 2.23 deg/frame and second/first
+difference ratio 1.58 with them, 1.68 and 1.26 without; real gaze 0.50 and 1.08).
 Discriminator: label embedding -> dense T -> one extra input channel; two Conv1d of 128
 filters (kernel 15, stride 2, LeakyReLU 0.2, dropout 0.3); dense -> one logit. Our additions:
 the discriminator also sees the frame-to-frame differences of all four channels (scaled by
@@ -53,17 +57,17 @@ class Generator(nn.Module):
         self.noise_dense = nn.Linear(LATENT, 4 * self.quarter)
         self.deconv1 = nn.ConvTranspose1d(8, 128, KERNEL, stride=1, padding=7)
         self.norm1 = nn.BatchNorm1d(128)
-        self.deconv2 = nn.ConvTranspose1d(128, 64, KERNEL, stride=2, padding=7, output_padding=1)
+        self.conv2 = nn.Conv1d(128, 64, KERNEL, padding=7)
         self.norm2 = nn.BatchNorm1d(64)
-        self.deconv3 = nn.ConvTranspose1d(64, CHANNELS, KERNEL, stride=2, padding=7, output_padding=1)
+        self.conv3 = nn.Conv1d(64, CHANNELS, KERNEL, padding=7)
 
     def forward(self, noise: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
         """(B, 100) noise, (B,) labels -> (B, 4, T) in [-1, 1]."""
         label = self.label_dense(self.embedding(labels)).view(-1, 4, self.quarter)
         noise = nn.functional.leaky_relu(self.noise_dense(noise), 0.2).view(-1, 4, self.quarter)
         h = torch.relu(self.norm1(self.deconv1(torch.cat([noise, label], dim=1))))
-        h = torch.relu(self.norm2(self.deconv2(h)))
-        return torch.tanh(self.deconv3(h))
+        h = torch.relu(self.norm2(self.conv2(nn.functional.interpolate(h, scale_factor=2, mode="nearest"))))
+        return torch.tanh(self.conv3(nn.functional.interpolate(h, scale_factor=2, mode="nearest")))
 
 
 class Discriminator(nn.Module):

@@ -44,6 +44,7 @@ class TrainConfig:
     strict: bool = False
     real_label: float = 0.9
     spectral_norm: bool = True
+    mode_seeking: float = 1.0  # weight of the mode-seeking term (0: the paper's loss alone)
     checkpoint_every: int = 5
 
 
@@ -148,13 +149,18 @@ def train(data: Path, config: TrainConfig, out: Path, progress: bool = True, log
         for step in bar:
             batch = order[step * config.batch : (step + 1) * config.batch]
             real, label = windows[batch], labels[batch]
-            fake = generator(torch.randn(len(batch), models.LATENT), label)
+            noise = torch.randn(len(batch), models.LATENT)
+            fake = generator(noise, label)
             loss_d = bce(discriminator(real, label), torch.full((len(batch),), config.real_label)) + bce(
                 discriminator(fake.detach(), label), torch.zeros(len(batch)))
             optimizer_d.zero_grad()
             loss_d.backward()
             optimizer_d.step()
             loss_g = bce(discriminator(fake, label), torch.ones(len(batch)))
+            if config.mode_seeking:  # Mao et al. 2019: two noises for one label must give different windows
+                other = torch.randn(len(batch), models.LATENT)
+                ratio = (fake - generator(other, label)).abs().mean() / (noise - other).abs().mean()
+                loss_g = loss_g + config.mode_seeking / (ratio + 1e-5)
             optimizer_g.zero_grad()
             loss_g.backward()
             optimizer_g.step()
