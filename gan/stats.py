@@ -1,12 +1,14 @@
 """Per-bin statistics of windows: what the evidence table compares (real vs synthetic).
 
 Per trait and bin: window count, blink rate (blink onsets per minute at 60 Hz), mean x,
-mean y and mean pupil (mm).
+mean y and mean pupil (mm). Also the seam ratio of a long sampled track.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from gazeexport.gaze import angles_to_directions, device_to_angles
 
 from .labels import BIN_LETTERS, TRAITS
 
@@ -38,3 +40,12 @@ def per_bin_stats(windows: np.ndarray, bins: np.ndarray) -> dict:
         result[trait] = {letter: window_stats(windows[bins[:, index] == b]) for b, letter in enumerate(BIN_LETTERS)
                          if np.any(bins[:, index] == b)}
     return result
+
+
+def seam_ratio(raw: np.ndarray, seams: list[int]) -> float:
+    """Mean gaze step (degrees between consecutive rays) at the seams over the mean step
+    elsewhere, for (N, >=2) raw frames (x, y device space) and the seams' first frames."""
+    directions = angles_to_directions(*device_to_angles(raw[:, 0], raw[:, 1]))
+    steps = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", directions[1:], directions[:-1]), -1, 1)))
+    at = np.array(seams) - 1  # the step from frame seam - 1 to the seam
+    return float(steps[at].mean() / np.delete(steps, at).mean())

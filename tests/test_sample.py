@@ -9,8 +9,8 @@ import pytest
 from gan.generate import generate_channels
 from gan.labels import joint_class
 from gan.sampling import SHIPPED, load_model, sample
+from gan.stats import seam_ratio
 from gazeexport.cli import main
-from gazeexport.gaze import angles_to_directions, device_to_angles
 from gazeexport.track import read_track_csv
 from gazeexport.validate import validate_file
 
@@ -58,12 +58,7 @@ def test_single_letter_uses_the_trait_model(tmp_path, capsys):
 def test_seams_are_invisible_over_ten_minutes():
     model = load_model(SHIPPED / "joint")
     channels, seams = generate_channels(model.generator, joint_class((2, 1, 0, 2, 0)), 600 * 60, seed=0)
-    raw = model.normaliser.decode(channels)
-    directions = angles_to_directions(*device_to_angles(raw[:, 0], raw[:, 1]))
-    steps = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", directions[1:], directions[:-1]), -1, 1)))
-    at_seams = steps[np.array(seams) - 1]  # step from frame seam-1 to seam
-    elsewhere = np.delete(steps, np.array(seams) - 1)
-    assert len(seams) > 500 and at_seams.mean() <= 1.5 * elsewhere.mean()
+    assert len(seams) > 500 and seam_ratio(model.normaliser.decode(channels), seams) <= 1.5
 
 
 @pytest.mark.parametrize(
