@@ -11,6 +11,7 @@ from gan.labels import joint_class
 from gan.sampling import SHIPPED, load_model, sample
 from gan.stats import seam_ratio
 from gazeexport.cli import main
+from gazeexport.ocean import parse_code
 from gazeexport.track import read_track_csv
 from gazeexport.validate import validate_file
 
@@ -55,9 +56,10 @@ def test_single_letter_uses_the_trait_model(tmp_path, capsys):
     assert [p.name for p in tmp_path.iterdir()] == ["e.csv"]  # -o x.csv writes only the track
 
 
-def test_seams_are_invisible_over_ten_minutes():
+@pytest.mark.parametrize("code", ["HMLHL", "MHMLM", "LLLLL"])
+def test_seams_are_invisible_over_ten_minutes(code):
     model = load_model(SHIPPED / "joint")
-    channels, seams = generate_channels(model.generator, joint_class((2, 1, 0, 2, 0)), 600 * 60, seed=0)
+    channels, seams = generate_channels(model.generator, joint_class(parse_code(code)), 600 * 60, seed=0)
     assert len(seams) > 500 and seam_ratio(model.normaliser.decode(channels), seams) <= 1.5
 
 
