@@ -18,12 +18,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import AVATAR_BUILDER, AVATAR_FAMILIES, REPO, bpy_importable, build_avatar, require
-from test_clients import chromium_available
+from conftest import AVATAR_BUILDER, AVATAR_FAMILIES, build_avatar, require
+from test_clients import probe, run_probe
 from gazeexport.validate import khronos
 from gazeexport.validate.report import FileReport
 
-CLIENTS = REPO / "tests" / "clients"
 FAMILIES = list(AVATAR_FAMILIES)
 
 
@@ -222,22 +221,6 @@ def test_look_morphs_turn_the_eyeballs_by_the_truth_angles(family, avatar_files)
     assert seen == set(truth["look_morphs"])
 
 
-def run_probe(client: str, path: Path, times: list[float], *options: str) -> subprocess.CompletedProcess:
-    if client == "blender":
-        require(bpy_importable(), "bpy (Blender 4.5 as a Python module)")
-        command = [sys.executable, str(CLIENTS / "blender_probe.py")]
-    else:
-        require(chromium_available(), "node, Debian's chromium and npm packages three + playwright-core")
-        command = ["node", str(CLIENTS / "threejs_probe.mjs")]
-    return subprocess.run([*command, str(path), json.dumps(times), *options], capture_output=True, text=True, timeout=300, cwd=REPO)
-
-
-def probe(client: str, path: Path, times: list[float], *options: str) -> list[dict]:
-    result = run_probe(client, path, times, *options)
-    assert result.returncode == 0, result.stderr[-2000:]
-    return json.loads(result.stdout)["samples"]
-
-
 @pytest.mark.parametrize("client", ["blender", "threejs"])
 @pytest.mark.parametrize("family", FAMILIES)
 def test_clients_see_the_eyes_look_forward_at_rest(client, family, avatar_files):
@@ -263,12 +246,12 @@ def test_probe_plays_only_the_named_animation(client, avatar_files):
     """Nod pitches the neck 10 deg at 0.5 s, Idle barely; Talk moves mouthSmile alone (0.8 at 0.5 s)."""
     path, truth = avatar_files["readyplayerme"], truth_of(avatar_files["readyplayerme"])
     assert truth["animations"] == ["Idle", "Nod", "Talk"]
-    (nod,) = probe(client, path, [0.5], "--animation", "Nod")
-    (talk,) = probe(client, path, [0.5], "--animation", "Talk")
+    (nod,) = probe(client, path, [0.5], animation="Nod")
+    (talk,) = probe(client, path, [0.5], animation="Talk")
     (first,) = probe(client, path, [0.5])  # the default: the first animation, Idle
     assert pitch_down_deg(nod, truth) == pytest.approx(10.0, abs=0.2)
     assert abs(pitch_down_deg(first, truth)) < 3.5 and pitch_down_deg(talk, truth) == pytest.approx(0.0, abs=1e-3)
     assert nod["weights"]["mouthSmile"] == pytest.approx(0.0, abs=1e-6) and first["weights"]["mouthSmile"] == pytest.approx(0.0, abs=1e-6)
     assert talk["weights"]["mouthSmile"] == pytest.approx(0.8, abs=1e-3)
-    missing = run_probe(client, path, [0.0], "--animation", "NoSuchClip")
+    missing = run_probe(client, path, [0.0], animation="NoSuchClip")
     assert missing.returncode == 1 and "NoSuchClip" in missing.stderr and "Nod" in missing.stderr

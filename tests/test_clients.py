@@ -36,8 +36,8 @@ def chromium_available() -> bool:
     return bool(shutil.which("node")) and Path("/usr/bin/chromium").exists() and (REPO / "node_modules" / "three").is_dir() and (REPO / "node_modules" / "playwright-core").is_dir()
 
 
-def probe(client: str, path: Path, times: list[float], animation: str | None = None) -> list[dict]:
-    """Run one client probe (playing only ``animation`` when given); its samples, in the order of ``times``."""
+def run_probe(client: str, path: Path, times: list[float], animation: str | None = None) -> subprocess.CompletedProcess:
+    """Run one client probe (playing only ``animation`` when given) and return the finished process."""
     if client == "blender":
         require(bpy_importable(), "bpy (Blender 4.5 as a Python module)")
         command = [sys.executable, str(CLIENTS / "blender_probe.py")]
@@ -45,7 +45,12 @@ def probe(client: str, path: Path, times: list[float], animation: str | None = N
         require(chromium_available(), "node, Debian's chromium and npm packages three + playwright-core")
         command = ["node", str(CLIENTS / "threejs_probe.mjs")]
     only = ["--animation", animation] if animation else []
-    result = subprocess.run([*command, str(path), json.dumps(times), *only], capture_output=True, text=True, timeout=300, cwd=REPO)
+    return subprocess.run([*command, str(path), json.dumps(times), *only], capture_output=True, text=True, timeout=300, cwd=REPO)
+
+
+def probe(client: str, path: Path, times: list[float], animation: str | None = None) -> list[dict]:
+    """The probe's samples, in the order of ``times``; the probe must succeed."""
+    result = run_probe(client, path, times, animation)
     assert result.returncode == 0, result.stderr[-2000:]
     return json.loads(result.stdout)["samples"]
 

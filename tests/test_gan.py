@@ -1,7 +1,6 @@
 """The learning side on small data it makes itself: windows, the numpy generator, checkpoints,
 training with resume, and seamless generation."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -1,7 +1,6 @@
 """The glTF writer: what engines need is in the file, and the keys are the Curves' values."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest

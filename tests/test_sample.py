@@ -1,7 +1,6 @@
 """`gazeexport sample` with the shipped models: files, determinism, seams, bad input."""
 
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest

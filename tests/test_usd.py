@@ -1,6 +1,5 @@
 """The USD writer: UsdSkel structure, time samples equal to the Curves, validators, anim-only layers."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -1,6 +1,5 @@
 """`gazeexport validate`: the Khronos glTF-Validator and our checks pass our files, fail broken ones."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
