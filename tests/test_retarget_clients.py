@@ -14,6 +14,7 @@ weights are the written ones.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -196,24 +197,28 @@ TO_USD = """
 import sys, bpy
 bpy.ops.wm.read_factory_settings(use_empty=True)
 bpy.ops.import_scene.gltf(filepath=sys.argv[1])
-bpy.ops.wm.usd_export(filepath=sys.argv[2], export_animation=False)
+clip = sys.argv[3] if len(sys.argv) > 3 else None
+if clip:
+    next(o for o in bpy.data.objects if o.type == "ARMATURE").animation_data.action = bpy.data.actions[clip]
+bpy.ops.wm.usd_export(filepath=sys.argv[2], export_animation=bool(clip))
 """
+
+
+def _to_usd(glb: Path, usd: Path, *clip: str) -> Path:
+    """Blender's USD export of a glTF character (with ``clip`` as its animation, when given)."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", TO_USD, str(glb), str(usd), *clip], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return usd
 
 
 @pytest.fixture(scope="module")
 def usd_characters(avatar_files, tmp_path_factory):
     """family -> a UsdSkel character written by Blender's USD exporter (Z-up) from the family's glTF."""
-    import subprocess
-    import sys
-
     folder = tmp_path_factory.mktemp("usd_characters")
-    result = {}
-    for family in USD_FAMILIES:
-        path = folder / f"{family}.usda"
-        done = subprocess.run([sys.executable, "-c", TO_USD, str(avatar_files[family]), str(path)], capture_output=True, text=True, timeout=300)
-        assert done.returncode == 0, done.stderr[-2000:]
-        result[family] = path
-    return result
+    return {family: _to_usd(avatar_files[family], folder / f"{family}.usda") for family in USD_FAMILIES}
 
 
 @pytest.mark.parametrize("family", USD_FAMILIES)
@@ -243,3 +248,30 @@ def test_blender_plays_our_layer_over_a_blender_usd_character(family, usd_charac
             assert _angle(seen, gaze) < USD_TOLERANCE_DEG, f"{family}: {side} eye off by {_angle(seen, gaze):.3f} deg at frame {frame}"
         for name in USD_FAMILIES[family]:
             assert sample["weights"][name] == pytest.approx(behaviour.closure[frame], abs=WEIGHT_TOLERANCE)
+
+
+def test_blender_plays_a_usd_characters_own_animation_beside_ours(avatar_files, tmp_path):
+    """Blender's USD export of the character nodding (its Nod clip, the head pitching 10 deg): over it,
+    our one animation carries the nod too, so in Blender the eyeballs move with the head exactly as
+    without us, and each eye turns from where the nodding head points it by the gaze's angle."""
+    character_file = _to_usd(avatar_files["readyplayerme"], tmp_path / "nodding.usda", "Nod")
+    (tmp_path / "track.csv").write_bytes(track_csv_bytes(synthetic_track()))
+    layer = tmp_path / "gaze.usda"
+    assert main(["export", str(tmp_path / "track.csv"), "--rig", str(character_file), "-o", str(layer), "--no-filter"]) == 0
+    avatar, truth = load_avatar(character_file), truth_of(avatar_files["readyplayerme"])
+    behaviour = bake(synthetic_track(), 60.0, smooth=False)
+    frames = [0, 15, 30, 45, 60]  # the nod peaks at 0.5 s
+    times = [float(behaviour.times[f]) for f in frames]
+    alone, ours = probe("blender", character_file, times), probe("blender", layer, times)
+    moved = np.linalg.norm(np.array(alone[2]["eye_centres"]["left"]) - alone[0]["eye_centres"]["left"])
+    assert moved > 0.005  # the nod carries the eyes along
+    angles = mapped_angles(behaviour, avatar.character, 1.5)
+    frame_matrix = np.stack([truth["left"], truth["up"], truth["forward"]], axis=1)
+    for frame, nodding, with_gaze in zip(frames, alone, ours):
+        for side in ("Left", "Right"):
+            key = side.lower()
+            assert with_gaze["eye_centres"][key] == pytest.approx(nodding["eye_centres"][key], abs=1e-4)
+            gaze = frame_matrix @ angles_to_directions(*(np.array([a[frame]]) for a in angles[side]))[0]
+            turned = _angle(np.array(with_gaze["pupils"][key]) - with_gaze["eye_centres"][key],
+                            np.array(nodding["pupils"][key]) - nodding["eye_centres"][key])
+            assert turned == pytest.approx(_angle(gaze, np.array(truth["forward"])), abs=USD_TOLERANCE_DEG), f"{side} eye at frame {frame}"

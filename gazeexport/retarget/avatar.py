@@ -83,7 +83,8 @@ def _load_usd(path: Path, profile: str, maps: dict[str, str] | None) -> Avatar:
             errors.append(error)
             continue
         if character.existing_animation is not None:
-            note = f"animation source: {character.existing_animation} is replaced by the new Gaze in the composed stage (it stays in {path.name})"
+            note = (f"animation source: {character.existing_animation} goes on playing: the new animation carries its joints and "
+                    "blend shapes too (the eyes and the driven shapes take the gaze)")
             mapped = replace(mapped, report=(*mapped.report, note))
         found.append(Avatar(path, character, scene, mapped))
     if not found:

@@ -11,6 +11,10 @@ character (by a path relative to the output) and adds:
   (translations and scales at rest, as UsdSkel needs all three), ``blendShapes`` and
   ``blendShapeWeights`` for the driven targets;
 - an ``over`` of the Skeleton with SkelBindingAPI and ``skel:animationSource`` -> ``Gaze``.
+A Skeleton can have one animation source: when the character already has one (a body idle,
+say), ``Gaze`` also carries that animation's joints and blend shapes, sampled at every time
+code of either (USD interpolates between them exactly as it did before), so the composed stage
+plays both; on the eye joints and the driven shapes the gaze wins.
 Time samples sit at the character's own timeCodesPerSecond (time code = seconds x that rate),
 so the sublayer is not rescaled. ``flatten`` (and any .usdz output) writes the composed
 stage as one self-contained layer instead.
@@ -124,13 +128,13 @@ def layer_files(character: UsdCharacter, scene: Scene, mapped: Character, curves
         layer.subLayerPaths.append(str(reference))  # absolute while authoring: the layer sits in a temporary folder
         stage = Usd.Stage.Open(layer)
         _author(stage, character, scene, mapped, curves)
-        if not (flatten or suffix == ".usdz"):
-            layer.subLayerPaths[0] = Path(os.path.relpath(reference, output.resolve().parent)).as_posix()
         if flatten or suffix == ".usdz":
             flat = Path(folder) / f"flat{'.usdc' if suffix in ('.usdz', '.usd') else suffix}"
             stage.Flatten().Export(str(flat))
             layer_path = flat
         else:
+            del stage  # else it recomposes, and warns, when the sublayer path turns relative to the output's folder
+            layer.subLayerPaths[0] = Path(os.path.relpath(reference, output.resolve().parent)).as_posix()
             layer.Save()
         if suffix != ".usdz":
             return {output: layer_path.read_bytes()}
@@ -172,8 +176,57 @@ def _author(stage: Usd.Stage, character: UsdCharacter, scene: Scene, mapped: Cha
     if names:
         samples.append((animation.CreateBlendShapeWeightsAttr(), np.stack(columns, axis=1).astype(np.float32), Vt.FloatArray))
     set_time_samples(stage.GetRootLayer(), samples, codes)
+    if character.existing_animation is not None:
+        _merge_existing(stage, animation, UsdSkel.Animation(stage.GetPrimAtPath(character.existing_animation)), scene)
     skeleton = stage.OverridePrim(character.skeleton)
     UsdSkel.BindingAPI.Apply(skeleton).CreateAnimationSourceRel().SetTargets([path])
+
+
+_CHANNELS = (("translations", Vt.Vec3fArray), ("rotations", Vt.QuatfArray), ("scales", Vt.Vec3hArray), ("blendShapeWeights", Vt.FloatArray))
+
+
+def _merge_existing(stage: Usd.Stage, gaze: UsdSkel.Animation, existing: UsdSkel.Animation, scene: Scene) -> None:
+    """Re-author ``gaze`` with the existing animation's joints and blend shapes added. Each
+    channel is sampled at the union of both animations' time codes for it (a default value when
+    neither has samples); the gaze's joints and shapes win where both have them. A channel the
+    existing animation lacks, or has with the wrong length (UsdSkel ignores it then), is the
+    joint's rest value or a weight of 0: what the character showed without it."""
+    ours = {"joints": [str(j) for j in gaze.GetJointsAttr().Get()], "shapes": [str(s) for s in gaze.GetBlendShapesAttr().Get()]}
+    theirs = {"joints": [str(j) for j in existing.GetJointsAttr().Get() or []],
+              "shapes": [str(s) for s in existing.GetBlendShapesAttr().Get() or []]}
+    merged = {kind: theirs[kind] + [item for item in ours[kind] if item not in theirs[kind]] for kind in ours}
+    rest = {node.key: node for node in scene.nodes if node.joint}
+    at_rest = [rest.get(joint, SceneNode(joint, None)) for joint in merged["joints"]]
+    defaults = {"translations": np.array([n.translation for n in at_rest], np.float32).reshape(-1, 3),
+                "rotations": np.array([n.rotation for n in at_rest], np.float32).reshape(-1, 4),
+                "scales": np.array([n.scale for n in at_rest], np.float32).reshape(-1, 3),
+                "blendShapeWeights": np.zeros(len(merged["shapes"]), np.float32)}
+    for name, array in _CHANNELS:
+        kind = "shapes" if name == "blendShapeWeights" else "joints"
+        theirs_at = (existing.GetPrim().GetAttribute(name), [merged[kind].index(item) for item in theirs[kind]])
+        ours_at = (gaze.GetPrim().GetAttribute(name), [merged[kind].index(item) for item in ours[kind]])
+        times = sorted({*theirs_at[0].GetTimeSamples(), *ours_at[0].GetTimeSamples()})
+        keys = [_merged_key(defaults[name], theirs_at, ours_at, time) for time in times or [Usd.TimeCode.Default()]]
+        ours_at[0].Clear()
+        if times:
+            set_time_samples(stage.GetRootLayer(), [(ours_at[0], keys, array)], np.array(times))
+        else:
+            ours_at[0].Set(array.FromNumpy(keys[0]))
+    gaze.GetJointsAttr().Set(merged["joints"])
+    gaze.GetBlendShapesAttr().Set(merged["shapes"])
+
+
+def _merged_key(default: np.ndarray, theirs: tuple[Usd.Attribute, list[int]], ours: tuple[Usd.Attribute, list[int]], time) -> np.ndarray:
+    """One key of a merged channel: the defaults, then the existing animation's values at their
+    slots (when it has the right number), then ours at theirs."""
+    key = default.copy()
+    (their_attr, their_slots), (our_attr, our_slots) = theirs, ours
+    seen = their_attr.Get(time)
+    if seen is not None and len(seen) == len(their_slots):
+        key[their_slots] = np.array(seen)
+    if our_slots:
+        key[our_slots] = np.array(our_attr.Get(time))
+    return key
 
 
 def _shape_weights(scene: Scene, mapped: Character, curves) -> tuple[list[str], list[np.ndarray]]:
