@@ -27,6 +27,20 @@ from .validate import validate_file
 from .writers import ANIM_ONLY, TRACK_ONLY, WRITERS, known, output_paths
 
 
+def _character_options(command):
+    """The options of ``export`` and ``sample`` that choose the rig or the user's character."""
+    options = [
+        click.option("--rig", "rig_name", default="reference", show_default=True, help="A built-in rig (see `gazeexport rigs`) or your character: .glb, .vrm, .gltf (a copy with the gaze added), .usd[a|c|z] (a layer over it)."),
+        click.option("--profile", default="auto", show_default=True, help="Rig profile of a --rig character file (rigs/profiles); auto detects it and prints the mapping."),
+        click.option("--map", "maps", multiple=True, metavar="CHANNEL=NAME", help="Map a channel to a name in your character, e.g. --map LeftEye=J_Adj_L_FaceEye (repeatable)."),
+        click.option("--character", "character", metavar="NAME", help="A file with several characters: the node (glTF) or prim (USD, name or path) that holds the one to animate."),
+        click.option("--flatten", is_flag=True, help="USD character: write the composed stage as one file instead of a layer over the character."),
+    ]
+    for option in reversed(options):
+        command = option(command)
+    return command
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="gazeexport")
 def cli() -> None:
@@ -44,13 +58,10 @@ def cli() -> None:
 @click.option("--fps", type=float, default=60.0, show_default=True, help="Animation frames per second.")
 @click.option("--focus-distance", type=float, default=1.5, show_default=True, help="Metres to the point both eyes converge on.")
 @click.option("--no-filter", is_flag=True, help="Follow the track exactly (no removal of tracker spikes and fixation jitter).")
-@click.option("--rig", "rig_name", default="reference", show_default=True, help="A built-in rig (see `gazeexport rigs`) or your character: .glb, .vrm, .gltf (a copy with the gaze added), .usd[a|c|z] (a layer over it).")
-@click.option("--profile", default="auto", show_default=True, help="Rig profile of a --rig character file (rigs/profiles); auto detects it and prints the mapping.")
-@click.option("--map", "maps", multiple=True, metavar="CHANNEL=NAME", help="Map a channel to a name in your character, e.g. --map LeftEye=J_Adj_L_FaceEye (repeatable).")
-@click.option("--flatten", is_flag=True, help="USD character: write the composed stage as one file instead of a layer over the character.")
+@_character_options
 @click.option("--anim-only", is_flag=True, help="USD: write only the SkelAnimation layer, for a character with the rig's prim paths to sublayer or reference.")
 @click.option("--force", is_flag=True, help="Replace output files that exist.")
-def export(track_csv, hoppe, participant, start, duration, output, formats, fps, focus_distance, no_filter, rig_name, profile, maps, flatten, anim_only, force) -> None:
+def export(track_csv, hoppe, participant, start, duration, output, formats, fps, focus_distance, no_filter, rig_name, profile, maps, character, flatten, anim_only, force) -> None:
     """Turn a gaze track (CSV time,x,y,pupil_mm,blink) or a Hoppe recording into animation files."""
     if (track_csv is None) == (hoppe is None):
         raise InputError("give either a track CSV or --hoppe DIR --participant N")
@@ -62,7 +73,7 @@ def export(track_csv, hoppe, participant, start, duration, output, formats, fps,
         label = f"p{participant:02d}"
     else:
         label = track_csv.stem
-    rig = _rig(rig_name, profile, maps, flatten)
+    rig = _rig(rig_name, profile, maps, character, flatten)
     if isinstance(rig, Avatar):
         if anim_only:
             raise InputError("--anim-only is for the built-in rigs; a --rig character file always gets only the animation added")
@@ -81,17 +92,17 @@ def export(track_csv, hoppe, participant, start, duration, output, formats, fps,
     _write(paths, track, rig, fps, focus_distance, no_filter, anim_only, force, flatten)
 
 
-def _rig(rig_name: str, profile: str, maps, flatten: bool) -> Rig | Avatar:
+def _rig(rig_name: str, profile: str, maps, character: str | None, flatten: bool) -> Rig | Avatar:
     """A built-in rig, or the user's character file mapped by its profile (the mapping is printed)."""
     if flatten and not (is_avatar(rig_name) and Path(rig_name).suffix.lower() in USD_SUFFIXES):
         raise InputError("--flatten is for a USD character given with --rig (.usd, .usda, .usdc, .usdz)")
     if is_avatar(rig_name):
-        avatar = load_avatar(Path(rig_name), profile, parse_maps(maps))
+        avatar = load_avatar(Path(rig_name), profile, parse_maps(maps), character)
         for line in avatar.character.report:
             click.echo(line)
         return avatar
-    if profile != "auto" or maps:
-        raise InputError("--profile and --map apply to a character file given with --rig (.glb, .vrm, .gltf, .usd[a|c|z])")
+    if profile != "auto" or maps or character is not None:
+        raise InputError("--profile, --map and --character apply to a character file given with --rig (.glb, .vrm, .gltf, .usd[a|c|z])")
     return rigs.load_rig(rig_name)
 
 
@@ -147,16 +158,13 @@ def pick_model(folder_or_file: Path | None, name: str, code: str):
 @click.option("--seed", default="0", show_default=True, help="Random seed (a whole number, 0 or more); the same seed gives the same files.")
 @click.option("--fps", type=float, default=60.0, show_default=True, help="Animation frames per second.")
 @click.option("--model", "model_path", type=click.Path(path_type=Path), help="A checkpoint or a folder of them (default: the shipped models).")
-@click.option("--rig", "rig_name", default="reference", show_default=True, help="A built-in rig (see `gazeexport rigs`) or your character: .glb, .vrm, .gltf (a copy with the gaze added), .usd[a|c|z] (a layer over it).")
-@click.option("--profile", default="auto", show_default=True, help="Rig profile of a --rig character file (rigs/profiles); auto detects it and prints the mapping.")
-@click.option("--map", "maps", multiple=True, metavar="CHANNEL=NAME", help="Map a channel to a name in your character, e.g. --map LeftEye=J_Adj_L_FaceEye (repeatable).")
-@click.option("--flatten", is_flag=True, help="USD character: write the composed stage as one file instead of a layer over the character.")
+@_character_options
 @click.option("-o", "--output", type=click.Path(path_type=Path, dir_okay=False), help=f"Output file; format from its extension ({known()}).")
 @click.option("--format", "formats", help="Comma-separated formats to write beside -o (default without -o: glb,usda,csv).")
 @click.option("--focus-distance", type=float, default=1.5, show_default=True, help="Metres to the point both eyes converge on.")
 @click.option("--no-filter", is_flag=True, help="Animate the sampled track exactly (no saccade-preserving clean-up).")
 @click.option("--force", is_flag=True, help="Replace output files that exist.")
-def sample(code, duration, seed, fps, model_path, rig_name, profile, maps, flatten, output, formats, focus_distance, no_filter, force) -> None:
+def sample(code, duration, seed, fps, model_path, rig_name, profile, maps, character, flatten, output, formats, focus_distance, no_filter, force) -> None:
     """Sample personality-driven eye behaviour from the GAN and write it as animation files."""
     import numpy as np
 
@@ -168,7 +176,7 @@ def sample(code, duration, seed, fps, model_path, rig_name, profile, maps, flatt
         raise InputError(f"seed {seed!r} is not a whole number of 0 or more")
     seed_value = int(seed)
     label = f"{code.strip().upper().replace('?', 'x')}_s{seed_value}"  # '?' is awkward in file names
-    rig = _rig(rig_name, profile, maps, flatten)
+    rig = _rig(rig_name, profile, maps, character, flatten)
     if isinstance(rig, Avatar):
         paths = _avatar_paths(rig, output, formats or (None if output else "csv"), label)
     elif output is None:

@@ -298,10 +298,36 @@ def test_skinned_eyeballs_without_eye_joints_are_reported():
         character_for(scene)
 
 
+def _two_characters() -> Scene:
+    """Alice and Bob, the same rig (same names) one metre apart, each a head with eyes and a blinking face."""
+    nodes = []
+    for name, x in (("Alice", 0.0), ("Bob", 1.0)):
+        root = len(nodes)
+        nodes += [SceneNode(name, None, (x, 0.0, 0.0)), SceneNode("Head", root, joint=True),
+                  SceneNode("LeftEye", root + 1, (0.03, 0.0, 0.0), joint=True), SceneNode("RightEye", root + 1, (-0.03, 0.0, 0.0), joint=True)]
+        # the face sits at the top level, as many exporters put skinned meshes: it belongs to whom its skin's joints do
+        nodes.append(SceneNode("Wolf3D_Head", None, targets=("eyeBlinkLeft", "eyeBlinkRight"), weights=(0.0, 0.0), skinned=True, mesh=len(nodes),
+                               skin_joints=(root + 1, root + 2, root + 3)))
+    return Scene(tuple(nodes))
+
+
 def test_two_characters_in_one_file_ask_which():
+    with pytest.raises(InputError, match="several nodes could be the LeftEye .*choose the character with --character Alice or Bob"):
+        character_for(_two_characters())
     scene = _scene_with([("LeftEye", None, 0.03, []), ("RightEye", None, -0.03, []), ("LeftEye", None, 1.03, []), ("RightEye", None, 0.97, [])])
-    with pytest.raises(InputError, match="several nodes could be the LeftEye"):
+    with pytest.raises(InputError, match=r"\('LeftEye', 'LeftEye'; the file may hold several characters\): name the node with --map LeftEye=NAME$"):
         character_for(scene)
+
+
+def test_character_option_picks_one_of_several():
+    two = _two_characters()
+    for name, eyes, face in (("Alice", (2, 3), 4), ("Bob", (7, 8), 9)):
+        character = character_for(two.character(name))
+        assert (character.eyes["Left"], character.eyes["Right"]) == eyes
+        assert {d.node for d in character.morphs} == {face}  # the other's face does not blink
+    for wrong, why in (("Carol", "no node of that name"), ("Head", "2 nodes of that name")):
+        with pytest.raises(InputError, match=f"--character {wrong}: {why} \\(top-level nodes: 'Alice', 'Bob', 'Wolf3D_Head'\\)"):
+            two.character(wrong)
 
 
 def _hostile(reference_glb, change) -> bytes:
@@ -444,6 +470,27 @@ def test_usd_character_keeps_its_own_animation_playing(tmp_path, capfd):
             assert weights["pupilDilateLeft"] == pytest.approx(theirs["pupilDilateLeft"], abs=1e-6)
             assert weights["eyeBlinkLeft"] == pytest.approx(gaze["eyeBlinkLeft"], abs=1e-6)
         assert _weights_by_name(ours, 25.25)["pupilDilateLeft"] == pytest.approx(0.5, abs=1e-6)
+
+
+def test_usd_stage_with_two_characters_asks_which(tmp_path, capsys):
+    from pxr import Usd
+
+    write_synthetic(tmp_path, "char", formats=("usda",))
+    stage = Usd.Stage.CreateNew(str(tmp_path / "two.usda"))
+    for name in ("Alice", "Bob"):
+        stage.DefinePrim(f"/{name}").GetReferences().AddReference("./char.usda")
+    stage.GetRootLayer().Save()
+    command = ["export", str(_track_csv(tmp_path)), "--rig", str(tmp_path / "two.usda"), "-o", str(tmp_path / "bob.usda")]
+    assert main(command) == 2
+    assert "choose one with --character /Alice/Skeleton or /Bob/Skeleton" in capsys.readouterr().err
+    assert main([*command, "--character", "Carol"]) == 2
+    assert "--character Carol: no Skeleton at or under a prim of that name or path (skeletons: /Alice/Skeleton, /Bob/Skeleton)" in capsys.readouterr().err
+    for chosen in ("Bob", "/Bob", "/Bob/Skeleton"):
+        assert main([*command, "--character", chosen, "--force"]) == 0
+        layer = Usd.Stage.Open(str(tmp_path / "bob.usda"))
+        assert layer.GetPrimAtPath("/Bob/Gaze2") and not layer.GetPrimAtPath("/Alice/Gaze2")  # each has its Gaze from char.usda
+        sources = {name: layer.GetPrimAtPath(f"/{name}/Skeleton").GetRelationship("skel:animationSource").GetTargets() for name in ("Alice", "Bob")}
+        assert sources == {"Alice": ["/Alice/Gaze"], "Bob": ["/Bob/Gaze2"]}
 
 
 def test_quaternion_round_trip():

@@ -275,3 +275,51 @@ def test_blender_plays_a_usd_characters_own_animation_beside_ours(avatar_files, 
             turned = _angle(np.array(with_gaze["pupils"][key]) - with_gaze["eye_centres"][key],
                             np.array(nodding["pupils"][key]) - nodding["eye_centres"][key])
             assert turned == pytest.approx(_angle(gaze, np.array(truth["forward"])), abs=USD_TOLERANCE_DEG), f"{side} eye at frame {frame}"
+
+
+TWO_CHARACTERS = """
+import sys, bpy
+bpy.ops.wm.read_factory_settings(use_empty=True)
+for name, x in (("Alice", 0.0), ("Bob", 1.0)):
+    before = set(bpy.data.objects)
+    bpy.ops.import_scene.gltf(filepath=sys.argv[1])
+    imported = set(bpy.data.objects) - before
+    holder = bpy.data.objects.new(name, None)
+    bpy.context.scene.collection.objects.link(holder)
+    holder.location.x = x
+    for obj in imported:
+        if obj.parent is None:
+            obj.parent = holder
+bpy.ops.export_scene.gltf(filepath=sys.argv[2], export_format="GLB")
+"""
+
+
+def test_one_of_two_characters_in_a_blender_scene(avatar_files, tmp_path, capsys):
+    """Two Ready Player Me characters in one scene, as Blender exports it (bone names repeat, so --map
+    cannot tell them apart): we ask which; --character Bob turns Bob's eyes and blinks Bob's face only."""
+    import subprocess
+    import sys
+
+    scene_file = tmp_path / "two.glb"
+    done = subprocess.run([sys.executable, "-c", TWO_CHARACTERS, str(avatar_files["readyplayerme"]), str(scene_file)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    (tmp_path / "track.csv").write_bytes(track_csv_bytes(synthetic_track()))
+    command = ["export", str(tmp_path / "track.csv"), "--rig", str(scene_file), "-o", str(tmp_path / "bob.glb")]
+    assert main(command) == 2
+    assert "--character Alice or Bob" in capsys.readouterr().err and not (tmp_path / "bob.glb").exists()
+    assert main([*command, "--character", "Bob"]) == 0
+    document = gltf_asset.read_asset(tmp_path / "bob.glb").document
+    nodes, parents = document["nodes"], {c: i for i, n in enumerate(document["nodes"]) for c in n.get("children", [])}
+
+    def owner(index):
+        while index in parents:
+            index = parents[index]
+        return nodes[index]["name"]
+
+    channels = document["animations"][-1]["channels"]
+    targets = {(nodes[c["target"]["node"]]["name"], c["target"]["path"], owner(c["target"]["node"])) for c in channels}
+    assert {(name.split(".")[0], path) for name, path, _ in targets} == {("LeftEye", "rotation"), ("RightEye", "rotation"), ("Wolf3D_Head", "weights")}
+    assert {who for _, _, who in targets} == {"Bob"}
+    reason = khronos.unavailable_reason()
+    require(reason is None, f"the Khronos glTF-Validator ({reason})")
+    assert khronos.run(tmp_path / "bob.glb")["issues"]["numErrors"] == 0

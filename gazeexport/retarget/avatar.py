@@ -61,22 +61,32 @@ def is_avatar(value: str) -> bool:
     return Path(value).suffix.lower() in AVATAR_SUFFIXES
 
 
-def load_avatar(path: Path, profile: str = "auto", maps: dict[str, str] | None = None) -> Avatar:
-    """Read and map a character file; InputError (one line) if it is unsafe, broken or has no eyes."""
+def load_avatar(path: Path, profile: str = "auto", maps: dict[str, str] | None = None, character: str | None = None) -> Avatar:
+    """Read and map a character file (``character``: the node or prim, by name or USD path, that
+    holds the one to animate when the file has several); InputError (one line) if it is unsafe,
+    broken or has no eyes."""
     path = Path(path)
     if not path.is_file():
         raise InputError(f"character file {path} does not exist")
     if path.suffix.lower() in usd_asset.USD_SUFFIXES:
-        return _load_usd(path, profile, maps)
+        return _load_usd(path, profile, maps, character)
     asset = gltf_asset.read_asset(path)
     scene = gltf_asset.scene_of(asset)
+    if character is not None:
+        scene = scene.character(character)
     return Avatar(path, asset, scene, character_for(scene, profile, maps, source=path.name))
 
 
-def _load_usd(path: Path, profile: str, maps: dict[str, str] | None) -> Avatar:
-    """The one Skeleton of the stage whose eyes the profile finds."""
+def _load_usd(path: Path, profile: str, maps: dict[str, str] | None, chosen: str | None) -> Avatar:
+    """The one Skeleton of the stage whose eyes the profile finds (under the prim ``chosen``)."""
     found, errors = [], []
-    for character, scene in usd_asset.read_usd_characters(path):
+    characters = usd_asset.read_usd_characters(path)
+    if chosen is not None:
+        skeletons = [c for c, _ in characters]
+        characters = [(c, scene) for c, scene in characters if _under(c.skeleton, chosen)]
+        if not characters:
+            raise InputError(f"--character {chosen}: no Skeleton at or under a prim of that name or path (skeletons: {', '.join(str(c.skeleton) for c in skeletons)})")
+    for character, scene in characters:
         try:
             mapped = character_for(scene, profile, maps, source=f"{path.name} {character.skeleton}")
         except InputError as error:
@@ -90,8 +100,14 @@ def _load_usd(path: Path, profile: str, maps: dict[str, str] | None) -> Avatar:
     if not found:
         raise errors[0]
     if len(found) > 1:
-        raise InputError(f"{path}: several skeletons have eyes ({', '.join(str(a.asset.skeleton) for a in found)}); give one character per file")
+        raise InputError(f"{path}: several skeletons have eyes; choose one with --character {' or '.join(str(a.asset.skeleton) for a in found)}")
     return found[0]
+
+
+def _under(skeleton, chosen: str) -> bool:
+    """Whether ``chosen`` is the Skeleton's prim path or a path above it, or the name of a prim on that path."""
+    prefixes = skeleton.GetPrefixes()
+    return any(str(p) == chosen or p.name == chosen for p in prefixes)
 
 
 def avatar_files(avatar: Avatar, track: GazeTrack, output: Path, fps: float = 60.0, focus_m: float = 1.5, smooth: bool = True,

@@ -208,7 +208,8 @@ def scene_of(asset: GltfAsset) -> Scene:
                 raise InputError(f"{asset.path}: the node tree has a cycle through node {at}")
             seen.add(at)
             at = parents[at]
-    joints = {j for skin in doc.get("skins", []) if isinstance(skin, dict) for j in skin.get("joints", []) if isinstance(j, int)}
+    skins = [tuple(j for j in skin.get("joints", []) if isinstance(j, int)) if isinstance(skin, dict) else () for skin in doc.get("skins", [])]
+    joints = {j for skin in skins for j in skin}
     result = []
     for index, node in enumerate(nodes):
         translation, rotation, scale = node_trs(node, asset, index)
@@ -222,9 +223,14 @@ def scene_of(asset: GltfAsset) -> Scene:
             name=str(node.get("name", f"node{index}")), parent=parents.get(index),
             translation=translation, rotation=rotation, scale=scale, targets=targets, weights=defaults,
             skinned="skin" in node and mesh is not None, mesh=mesh if isinstance(mesh, int) else None,
-            joint=index in joints, key=index,
+            joint=index in joints, skin_joints=_skin_joints(node, skins), key=index,
         ))
     return Scene(tuple(result), doc.get("extensions", {}) if isinstance(doc.get("extensions"), dict) else {})
+
+
+def _skin_joints(node: dict, skins: list[tuple[int, ...]]) -> tuple[int, ...]:
+    skin = node.get("skin")
+    return skins[skin] if isinstance(skin, int) and 0 <= skin < len(skins) else ()
 
 
 def mesh_target_names(mesh: dict) -> tuple[str, ...]:

@@ -113,8 +113,8 @@ def _detected(scene: Scene, profile: Profile) -> bool:
         return True
     if "extension" in detect:
         return detect["extension"] in scene.extensions
-    names = [node.name for node in scene.nodes]
-    targets = {t for node in scene.nodes for t in node.targets}
+    names = [node.name for _, node in scene.candidates()]
+    targets = {t for _, node in scene.candidates() for t in node.targets}
     return (any(n.startswith(tuple(detect.get("node_prefixes", ()))) for n in names) if detect.get("node_prefixes") else False) \
         or any(re.fullmatch(p, n) for p in detect.get("node_patterns", ()) for n in names) \
         or any(m in targets for m in detect.get("morphs", ()))
@@ -223,8 +223,13 @@ def _eye_joint(scene: Scene, profile: Profile, ext: dict, semantic: str, maps: d
     if len(movable) == 1:
         return movable[0]
     if len(movable) > 1:
-        names = ", ".join(repr(scene.nodes[i].name) for i in movable)
-        raise InputError(f"several nodes could be the {semantic} ({names}; the file may hold several characters): choose one with --map {semantic}=NAME")
+        characters = scene.character_names(movable)
+        if len(set(characters)) == len(characters):
+            names = ", ".join(f"{scene.nodes[i].name!r} in {c!r}" for i, c in zip(movable, characters))
+            choose = f"choose the character with --character {' or '.join(characters)}, or "
+        else:
+            names, choose = ", ".join(repr(scene.nodes[i].name) for i in movable), ""
+        raise InputError(f"several nodes could be the {semantic} ({names}; the file may hold several characters): {choose}name the node with --map {semantic}=NAME")
     if hits:
         raise NoGaze(f"{semantic} {scene.nodes[hits[0]].name!r} holds a skinned mesh and is no joint; glTF ignores the transform of a skinned mesh's node, so those eyes cannot be turned (add eye bones)")
     raise NoGaze(f"no {semantic} ({how})")
@@ -243,12 +248,12 @@ def _joint_hits(scene: Scene, profile: Profile, ext: dict, semantic: str) -> tup
         if scene.find(name):
             return scene.find(name), f"name {name}"
     patterns = profile.joint_patterns.get(semantic, ())
-    hits = [i for i, node in enumerate(scene.nodes) if any(p.fullmatch(node.name) or p.fullmatch(bare_name(node.name)) for p in patterns)]
+    hits = [i for i, node in scene.candidates() if any(p.fullmatch(node.name) or p.fullmatch(bare_name(node.name)) for p in patterns)]
     return hits, "names " + " / ".join([*profile.joints.get(semantic, ()), *(p.pattern for p in patterns)])
 
 
 def _valid_nodes(scene: Scene, nodes) -> list[int]:
-    return [n for n in nodes if isinstance(n, int) and 0 <= n < len(scene.nodes)]
+    return [n for n in nodes if isinstance(n, int) and 0 <= n < len(scene.nodes) and (scene.members is None or n in scene.members)]
 
 
 def _candidates(profile: Profile, channel: str) -> list[str]:
@@ -259,7 +264,7 @@ def _morph_drives(scene: Scene, profile: Profile, ext: dict, channel: str, maps:
     """(label, drives) for the first candidate of ``channel`` that binds a target; None if none does."""
     if channel in maps:
         name = maps[channel]
-        drives = [MorphDrive(channel, i, node.targets.index(name)) for i, node in enumerate(scene.nodes) if name in node.targets]
+        drives = [MorphDrive(channel, i, node.targets.index(name)) for i, node in scene.candidates() if name in node.targets]
         if not drives:
             raise InputError(f"--map {channel}={name}: the file has no morph target called {name!r}")
         return name, drives
@@ -273,11 +278,11 @@ def _morph_drives(scene: Scene, profile: Profile, ext: dict, channel: str, maps:
         return None
     names = [only] if only is not None else profile.morphs.get(channel, ())
     for name in names:
-        drives = [MorphDrive(channel, i, node.targets.index(name)) for i, node in enumerate(scene.nodes) if name in node.targets]
+        drives = [MorphDrive(channel, i, node.targets.index(name)) for i, node in scene.candidates() if name in node.targets]
         if drives:
             return name, drives
     if only is None:
-        targets = list(dict.fromkeys(t for node in scene.nodes for t in node.targets))
+        targets = list(dict.fromkeys(t for _, node in scene.candidates() for t in node.targets))
         for pattern in profile.morph_patterns.get(channel, ()):
             for name in targets:
                 if pattern.fullmatch(name) or pattern.fullmatch(bare_name(name)):
@@ -300,7 +305,7 @@ def _vrm_binds(scene: Scene, profile: Profile, ext: dict, channel: str, preset: 
     for group in groups:
         if isinstance(group, dict) and str(group.get("presetName", "")).lower() == preset:
             for bind in group.get("binds") or []:
-                for node_index, node in enumerate(scene.nodes):
+                for node_index, node in scene.candidates():
                     if node.mesh == bind.get("mesh") and _has_target(scene, node_index, bind.get("index")):
                         drives.append(MorphDrive(channel, node_index, bind["index"], float(bind.get("weight", 100.0)) / 100.0))
     return drives

@@ -7,10 +7,11 @@ unit quaternion x, y, z, w, scale) in the file's space (glTF: metres, +Y up).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..errors import InputError
 from ..rotation import transform_matrix
 
 
@@ -20,6 +21,7 @@ class SceneNode:
     ``weights`` their rest weights;
     ``skinned``: it holds a skinned mesh (glTF ignores such a node's own transform);
     ``mesh``: the file's mesh index (glTF) or None; ``joint``: a joint of a skin or skeleton;
+    ``skin_joints``: for a skinned mesh, the nodes (indices) its skin's joints are;
     ``key``: how the writer finds it again."""
 
     name: str
@@ -32,18 +34,22 @@ class SceneNode:
     skinned: bool = False
     mesh: int | None = None
     joint: bool = False
+    skin_joints: tuple[int, ...] = ()
     key: object = None
 
 
 @dataclass(frozen=True)
 class Scene:
     """A character file's nodes, its document-level extensions (VRM's live there), its up
-    axis (unit vector; glTF: +Y) and its length unit (metres per unit; glTF: 1)."""
+    axis (unit vector; glTF: +Y), its length unit (metres per unit; glTF: 1) and, when the file
+    holds several characters and one was chosen, the indices of that one's nodes (``members``;
+    None: every node). Mapping looks for eyes and morph targets among the members only."""
 
     nodes: tuple[SceneNode, ...]
     extensions: dict = field(default_factory=dict)
     up: tuple[float, float, float] = (0.0, 1.0, 0.0)
     meters_per_unit: float = 1.0
+    members: frozenset[int] | None = None
 
     def world_matrices(self) -> np.ndarray:
         """(N, 4, 4) rest-pose node-to-world transforms (column vectors)."""
@@ -59,6 +65,38 @@ class Scene:
 
         return np.array([resolve(i) for i in range(count)]) if count else np.zeros((0, 4, 4))
 
+    def candidates(self) -> list[tuple[int, SceneNode]]:
+        """(index, node) of the nodes mapping may use: the chosen character's, else all."""
+        return [(i, node) for i, node in enumerate(self.nodes) if self.members is None or i in self.members]
+
     def find(self, name: str) -> list[int]:
-        """Indices of the nodes called ``name``."""
-        return [i for i, node in enumerate(self.nodes) if node.name == name]
+        """Indices of the candidate nodes called ``name``."""
+        return [i for i, node in self.candidates() if node.name == name]
+
+    def ancestors(self, index: int) -> list[int]:
+        """The node and its ancestors, nearest first."""
+        chain = [index]
+        while self.nodes[chain[-1]].parent is not None:
+            chain.append(self.nodes[chain[-1]].parent)
+        return chain
+
+    def character(self, name: str) -> Scene:
+        """This scene with ``members`` the character under the node called ``name``: that node,
+        its descendants, and the skinned meshes whose skin joints are among them (exporters
+        often put a character's meshes beside its skeleton, not under it)."""
+        hits = [i for i, node in enumerate(self.nodes) if node.name == name]
+        if len(hits) != 1:
+            roots = ", ".join(sorted({repr(n.name) for n in self.nodes if n.parent is None})) or "none"
+            raise InputError(f"--character {name}: {'no node' if not hits else f'{len(hits)} nodes'} of that name (top-level nodes: {roots})")
+        inside = {i for i in range(len(self.nodes)) if hits[0] in self.ancestors(i)}
+        inside |= {i for i, node in enumerate(self.nodes) if node.skin_joints and set(node.skin_joints) <= inside}
+        return replace(self, members=frozenset(inside))
+
+    def character_names(self, indices: list[int]) -> list[str]:
+        """For nodes of different characters, the name of each one's character: its ancestor
+        just below the deepest node all of them share (its root when they share none)."""
+        chains = [self.ancestors(i)[::-1] for i in indices]  # root first
+        depth = 0
+        while all(len(c) > depth + 1 for c in chains) and len({c[depth] for c in chains}) == 1:
+            depth += 1
+        return [self.nodes[c[depth]].name for c in chains]
