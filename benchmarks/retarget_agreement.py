@@ -5,7 +5,9 @@ Builds each family with Blender's glTF exporter (tests/clients/build_avatar.py),
 participant 12, 60-90 s, onto it with --no-filter (gazeexport export --rig), probes every
 N-th frame with both clients, playing only the gaze animation, and prints per family the
 worst angle between the deformed pupils and the gaze asked for (ARKit: also against where
-the blended shapes put them) and the worst error of the driven morph weights.
+the blended shapes put them) and the worst error of the driven morph weights. Last, the Ready
+Player Me character exported by Blender's USD exporter with its "Nod" clip as its animation,
+under our layer of the tests' synthetic track (tests/test_retarget_clients.py nodding_errors).
 """
 
 import argparse
@@ -16,7 +18,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from conftest import AVATAR_FAMILIES, build_avatar  # noqa: E402
-from test_retarget_clients import FAMILY, MAPS, _maps, client_errors, truth_of  # noqa: E402
+from test_retarget_clients import FAMILY, MAPS, _maps, client_errors, nodding_errors, truth_of  # noqa: E402
 
 from gazeexport.cli import main as cli  # noqa: E402
 from gazeexport.hoppe import read_participant  # noqa: E402
@@ -42,6 +44,11 @@ def main() -> None:
             worst = client_errors(client, output, avatar, truth_of(character), track, frames)
             blend = f", against the blended shapes {worst['blend']:.5f} deg" if avatar.character.gaze_by == "morphs" else ""
             print(f"{family:13s} {client:8s} {len(frames)} frames: worst eye angle {worst['gaze']:.5f} deg{blend}, worst weight error {worst['weight']:.2g}")
+
+    glb = build_avatar("readyplayerme", folder / "nodding.glb")
+    worst = nodding_errors(glb, folder, list(range(0, 241, args.every)))
+    print(f"nodding USD    blender  every {args.every}th frame of 4 s: the nod moves the eyeballs up to {worst['nod']:.3f} m; "
+          f"under our layer they are {worst['centre']:.2g} m from there, each eye's turn {worst['turn']:.4f} deg off the gaze's angle")
 
 
 if __name__ == "__main__":

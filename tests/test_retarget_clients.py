@@ -250,31 +250,41 @@ def test_blender_plays_our_layer_over_a_blender_usd_character(family, usd_charac
             assert sample["weights"][name] == pytest.approx(behaviour.closure[frame], abs=WEIGHT_TOLERANCE)
 
 
-def test_blender_plays_a_usd_characters_own_animation_beside_ours(avatar_files, tmp_path):
-    """Blender's USD export of the character nodding (its Nod clip, the head pitching 10 deg): over it,
-    our one animation carries the nod too, so in Blender the eyeballs move with the head exactly as
-    without us, and each eye turns from where the nodding head points it by the gaze's angle."""
-    character_file = _to_usd(avatar_files["readyplayerme"], tmp_path / "nodding.usda", "Nod")
-    (tmp_path / "track.csv").write_bytes(track_csv_bytes(synthetic_track()))
-    layer = tmp_path / "gaze.usda"
-    assert main(["export", str(tmp_path / "track.csv"), "--rig", str(character_file), "-o", str(layer), "--no-filter"]) == 0
-    avatar, truth = load_avatar(character_file), truth_of(avatar_files["readyplayerme"])
-    behaviour = bake(synthetic_track(), 60.0, smooth=False)
-    frames = [0, 15, 30, 45, 60]  # the nod peaks at 0.5 s
+def nodding_errors(glb: Path, folder: Path, frames: list[int]) -> dict[str, float]:
+    """Blender's USD export of the character ``glb`` nodding (its Nod clip as its animation), our
+    layer of synthetic_track() over it, both played in Blender at ``frames`` (60 fps): how far the
+    nod moves an eyeball centre at most (m, ``nod``), how far our layer puts one from where the nod
+    alone does (m, ``centre``), and the worst difference between each eye's turn from the nodding
+    head's direction and the gaze's angle (deg, ``turn``)."""
+    character = _to_usd(glb, folder / "nodding.usda", "Nod")
+    (folder / "track.csv").write_bytes(track_csv_bytes(synthetic_track()))
+    layer = folder / "nodding_gaze.usda"
+    assert main(["export", str(folder / "track.csv"), "--rig", str(character), "-o", str(layer), "--no-filter", "--force"]) == 0
+    behaviour, truth = bake(synthetic_track(), 60.0, smooth=False), truth_of(glb)
     times = [float(behaviour.times[f]) for f in frames]
-    alone, ours = probe("blender", character_file, times), probe("blender", layer, times)
-    moved = np.linalg.norm(np.array(alone[2]["eye_centres"]["left"]) - alone[0]["eye_centres"]["left"])
-    assert moved > 0.005  # the nod carries the eyes along
-    angles = mapped_angles(behaviour, avatar.character, 1.5)
+    alone, ours = probe("blender", character, times), probe("blender", layer, times)
+    angles = mapped_angles(behaviour, load_avatar(character).character, 1.5)
     frame_matrix = np.stack([truth["left"], truth["up"], truth["forward"]], axis=1)
+    worst = {"nod": 0.0, "centre": 0.0, "turn": 0.0}
     for frame, nodding, with_gaze in zip(frames, alone, ours):
         for side in ("Left", "Right"):
             key = side.lower()
-            assert with_gaze["eye_centres"][key] == pytest.approx(nodding["eye_centres"][key], abs=1e-4)
+            centre = np.array(nodding["eye_centres"][key])
             gaze = frame_matrix @ angles_to_directions(*(np.array([a[frame]]) for a in angles[side]))[0]
-            turned = _angle(np.array(with_gaze["pupils"][key]) - with_gaze["eye_centres"][key],
-                            np.array(nodding["pupils"][key]) - nodding["eye_centres"][key])
-            assert turned == pytest.approx(_angle(gaze, np.array(truth["forward"])), abs=USD_TOLERANCE_DEG), f"{side} eye at frame {frame}"
+            turned = _angle(np.subtract(with_gaze["pupils"][key], with_gaze["eye_centres"][key]), np.subtract(nodding["pupils"][key], centre))
+            worst["nod"] = max(worst["nod"], float(np.linalg.norm(centre - alone[0]["eye_centres"][key])))
+            worst["centre"] = max(worst["centre"], float(np.abs(np.subtract(with_gaze["eye_centres"][key], centre)).max()))
+            worst["turn"] = max(worst["turn"], abs(turned - _angle(gaze, np.array(truth["forward"]))))
+    return worst
+
+
+def test_blender_plays_a_usd_characters_own_animation_beside_ours(avatar_files, tmp_path):
+    """Over a USD character nodding (its Nod clip pitches the head 10 deg), our one animation carries
+    the nod too: in Blender the eyeballs move with the head exactly as without us, and each eye
+    turns from where the nodding head points it by the gaze's angle."""
+    worst = nodding_errors(avatar_files["readyplayerme"], tmp_path, [0, 15, 30, 45, 60])  # the nod peaks at 0.5 s
+    assert worst["nod"] > 0.005  # the nod carries the eyes along
+    assert worst["centre"] < 1e-4 and worst["turn"] < USD_TOLERANCE_DEG, worst
 
 
 TWO_CHARACTERS = """
