@@ -217,8 +217,8 @@ def _merge_existing(stage: Usd.Stage, gaze: UsdSkel.Animation, existing: UsdSkel
 
 
 def _merged_key(default: np.ndarray, theirs: tuple[Usd.Attribute, list[int]], ours: tuple[Usd.Attribute, list[int]], time) -> np.ndarray:
-    """One key of a merged channel: the defaults, then the existing animation's values at their
-    slots (when it has the right number), then ours at theirs."""
+    """One key of a merged channel at ``time``: the defaults, overwritten by the existing
+    animation's values at its slots (when it has one per slot), then by ours at ours."""
     key = default.copy()
     (their_attr, their_slots), (our_attr, our_slots) = theirs, ours
     seen = their_attr.Get(time)
