@@ -24,7 +24,8 @@ thread count give the same numbers):
 4. Blink rate per trait and bin (gan.stats), real against synthetic.
 5. Mode collapse: the spread between windows (standard deviation over windows at each
    frame, averaged over frames) of x, y and pupil, real against synthetic, per trait and bin
-   and within one joint code.
+   and within one joint code; and the shared trajectory: how far the mean curve of a bin's
+   windows moves over time (gan.metrics.mean_curve_movement).
 6. Per trait and bin, the distributions of saccade amplitude, fixation duration, blink duration
    and inter-blink interval (gan.events), on the raw windows and after the animation's filter,
    as Wasserstein-1 distances (gan.metrics) from the real windows of that bin: for the trait
@@ -53,7 +54,7 @@ from .classifier import HEADS, participant_folds, random_split, targets, train_c
 from .data import labels_for, load_recordings, make_windows
 from .events import MEASURES, detect
 from .labels import BIN_LETTERS, TRAITS
-from .metrics import accuracy, inception_score, wasserstein_1
+from .metrics import accuracy, inception_score, mean_curve_movement, wasserstein_1
 from .sampling import Model, sample_windows
 from .stats import blinks_per_minute
 
@@ -134,6 +135,7 @@ def evaluate(data: Path, models: dict[str, Model], config: EvalConfig, progress:
         "protocols": protocols,
         "blink_rates": _blink_rates(real, bins, sets),
         "spread": _spread(real, bins, sets),
+        "mean_curve_movement": _mean_curve_movement(real, bins, sets, config),
         "distributions": _distributions(events, bins, sets),
     }
     metrics["targets"] = _targets(metrics)
@@ -242,6 +244,26 @@ def _spread(real: np.ndarray, bins: np.ndarray, sets: dict) -> dict:
         _, classes = np.unique(labels_for(codes, "joint"), return_inverse=True)
         groups = [group for group in (windows[classes == c] for c in range(classes.max() + 1)) if len(group) > 1]
         result[source] = np.average([spread(g) for g in groups], axis=0, weights=[len(g) for g in groups]).tolist()
+    return result
+
+
+def _mean_curve_movement(real: np.ndarray, bins: np.ndarray, sets: dict, config: EvalConfig) -> dict:
+    """{source: [x, y, pupil]}: gan.metrics.mean_curve_movement of at most ``config.windows``
+    windows per trait bin (real windows drawn at random, so that sampling noise is alike),
+    averaged over the bins."""
+    rng = np.random.default_rng(config.seed)
+    per_source = {"real": [], **{label: [] for label in GAN_LABELS}}
+    for index, trait in enumerate(TRAITS):
+        for b in range(3):
+            chosen = np.flatnonzero(bins[:, index] == b)
+            if len(chosen):
+                picked = rng.choice(chosen, size=min(len(chosen), config.windows), replace=False)
+                per_source["real"].append(mean_curve_movement(real[picked, :, :3]))
+                for label, name in _gan_sources(sets, trait).items():
+                    windows, requested = sets[name]
+                    per_source[label].append(mean_curve_movement(windows[requested[:, index] == b][: config.windows, :, :3]))
+    result = {source: np.mean(values, axis=0).tolist() for source, values in per_source.items() if values}
+    result["baseline"] = mean_curve_movement(sets["baseline"][0][: config.windows, :, :3]).tolist()
     return result
 
 
@@ -499,6 +521,11 @@ def report(metrics: dict) -> str:
               "Standard deviation over windows at each frame, averaged over the frames and the 15 trait bins (the baseline: "
               "over its pooled windows; \"within one code\": over the windows of one joint code, averaged over codes).", ""]
     lines += _table(["source", "x", "y", "pupil (mm)"], [[source] + [_f(v, 3) for v in values] for source, values in metrics["spread"].items()]) + [""]
+    lines += ["## Shared trajectory (mean-curve movement)", "",
+              f"Standard deviation over the frames of the mean over at most {config['windows']} windows of a trait bin (real windows "
+              "drawn at random), averaged over the 15 bins: real windows start at arbitrary times, so their mean curve is flat "
+              "up to sampling noise; windows that share one trajectory move it.", ""]
+    lines += _table(["source", "x", "y", "pupil (mm)"], [[source] + [_f(v, 4) for v in values] for source, values in metrics["mean_curve_movement"].items()]) + [""]
     lines += ["## Distributions (event detector: gan.events; raw windows, and after the animation's filter)", ""]
     lines += distribution_summary(metrics["distributions"], metrics["targets"]["distributions"]) + [""]
     lines += distribution_detail(metrics["distributions"])

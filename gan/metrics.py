@@ -6,6 +6,9 @@
   code adds 1e-16 inside the logarithms; so do we.
 - ``wasserstein_1``: the 1-D earth mover's distance between two samples, in the samples'
   unit: the integral of |F(t) - G(t)| over t, F and G the empirical distribution functions.
+- ``mean_curve_movement``: how far the mean over windows moves over time, per channel. Real
+  windows start at arbitrary times, so theirs is flat up to sampling noise; windows that share
+  one trajectory (a mode-collapse of their own) move it.
 """
 
 from __future__ import annotations
@@ -34,6 +37,11 @@ def wasserstein_1(a: np.ndarray, b: np.ndarray) -> float:
     cdf_a = np.searchsorted(a, points[:-1], side="right") / len(a)
     cdf_b = np.searchsorted(b, points[:-1], side="right") / len(b)
     return float(np.sum(np.abs(cdf_a - cdf_b) * widths))
+
+
+def mean_curve_movement(windows: np.ndarray) -> np.ndarray:
+    """(C,) standard deviation over the T frames of the mean over the W windows of (W, T, C) windows."""
+    return np.asarray(windows, np.float64).mean(axis=0).std(axis=0)
 
 
 def accuracy(probabilities: np.ndarray, labels: np.ndarray) -> float:

@@ -11,7 +11,7 @@ from conftest import make_hoppe
 from gan import baseline
 from gan.data import load_recordings, make_windows
 from gan.events import detect
-from gan.metrics import accuracy, inception_score, wasserstein_1
+from gan.metrics import accuracy, inception_score, mean_curve_movement, wasserstein_1
 from gan.stats import blinks_per_minute
 from gazeexport.cli import main
 from gazeexport.gaze import device_to_directions
@@ -36,6 +36,14 @@ def test_inception_score_of_known_matrices():
     kl = [0.5 * math.log(0.5 / 0.7) + 0.5 * math.log(0.5 / 0.3), 0.9 * math.log(0.9 / 0.7) + 0.1 * math.log(0.1 / 0.3)]
     assert inception_score(p) == pytest.approx(math.exp(sum(kl) / 2), rel=1e-12)
     assert accuracy(p, np.array([1, 0])) == 0.5
+
+
+def test_mean_curve_movement_tells_a_shared_trajectory_from_arbitrary_starts():
+    t = np.arange(120) / 60
+    shared = np.tile(np.sin(2 * np.pi * t)[None, :, None], (8, 1, 1))  # every window the same 1 Hz sine
+    assert mean_curve_movement(shared)[0] == pytest.approx(np.sqrt(0.5), rel=1e-9)
+    shifted = np.stack([np.sin(2 * np.pi * t + k * np.pi / 4) for k in range(8)])[:, :, None]  # the same, at 8 phases
+    assert mean_curve_movement(shifted)[0] < 1e-12
 
 
 def test_wasserstein_of_known_samples():
@@ -185,7 +193,11 @@ def test_evaluate_end_to_end(extras, hoppe, tmp_path, capsys):
     for protocol in metrics["protocols"].values():
         for head, scores in protocol["real"].items():
             assert 1 - 1e-6 <= scores["inception_score"] <= (3 if head != "joint" else 4) + 1e-6
+    movement = metrics["mean_curve_movement"]
+    assert set(movement) == {"real", "trait model", "joint model", "joint model (data codes)", "baseline"}
+    assert all(len(v) == 3 and min(v) >= 0 for v in movement.values())
     report = (out / "report.md").read_text()
+    assert "## Shared trajectory (mean-curve movement)" in report
     assert "## Protocol: participant-disjoint" in report and "| paper: real test IS | 2.87 | 2.63 | 2.88 | 2.78 | 2.89 | 15.62 |" in report
     assert f"wrote {out / 'report.md'}" in stdout
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging folder left behind
