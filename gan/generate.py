@@ -61,7 +61,7 @@ class NumpyGenerator:
     def __call__(self, noise: np.ndarray, labels: np.ndarray) -> np.ndarray:
         t, quarter = self.t, self.length // 4
         dense = lambda name, v: v @ t[f"{name}.weight"].T + t[f"{name}.bias"]  # noqa: E731
-        label = dense("label_dense", self._embed(np.asarray(labels))).reshape(-1, 4, quarter)
+        label = np.repeat(dense("label_dense", self._embed(np.asarray(labels)))[:, :, None], quarter, axis=2)
         hidden = dense("noise_dense", noise.astype(np.float32))
         hidden = np.where(hidden > 0, hidden, 0.2 * hidden).reshape(-1, 4, quarter)
         h = np.concatenate([hidden, label], axis=1)

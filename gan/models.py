@@ -1,10 +1,15 @@
 """The conditional GAN of the seed paper (PAPER.md), in PyTorch.
 
-Generator: noise (100) -> dense -> (4, T/4), LeakyReLU; label embedding (50) -> dense ->
-(4, T/4); concatenated (8 channels) -> ConvTranspose1d 128 (stride 1) -> 64 -> 4, kernel 15,
-batch norm + ReLU between, tanh out: (4, T) channels x, y, pupil, blink closure, all in
-[-1, 1]. Where the paper doubles the length with stride-2 transposed convolutions, we double
-it by nearest-neighbour upsampling followed by a convolution (Odena et al. 2016): strided
+Generator: noise (100) -> dense -> (4, T/4), LeakyReLU; label embedding (50) -> dense -> 4
+values, held constant over the T/4 positions; concatenated (8 channels) -> ConvTranspose1d 128
+(stride 1) -> 64 -> 4, kernel 15, batch norm + ReLU between, tanh out: (4, T) channels x, y,
+pupil, blink closure, all in [-1, 1]. The paper maps the label embedding densely to (4, T/4),
+which gives every class a fixed trajectory of its own: after 6 epochs, the mean x and y of 2000
+windows of one class moved by 0.063 and 0.092 (standard deviation over the 120 frames that
+sampling uses, channel units) with that map and by 0.011 and 0.012 with the constant one; real
+windows start at arbitrary times, so their mean curve is flat. Where the paper doubles the
+length with stride-2 transposed convolutions, we double it by nearest-neighbour upsampling
+followed by a convolution (Odena et al. 2016): strided
 transposed convolutions leave a period-2 "checkerboard" pattern, here a frame-to-frame
 oscillation of the gaze (after 6 epochs: median step 2.23 deg/frame and second/first
 difference ratio 1.58 with them, 1.68 and 1.26 without; real gaze 0.50 and 1.08).
@@ -53,7 +58,7 @@ class Generator(nn.Module):
         super().__init__()
         self.quarter = length // 4
         self.embedding = LabelEmbedding(condition)
-        self.label_dense = nn.Linear(EMBEDDING, 4 * self.quarter)
+        self.label_dense = nn.Linear(EMBEDDING, 4)
         self.noise_dense = nn.Linear(LATENT, 4 * self.quarter)
         self.deconv1 = nn.ConvTranspose1d(8, 128, KERNEL, stride=1, padding=7)
         self.norm1 = nn.BatchNorm1d(128)
@@ -63,7 +68,7 @@ class Generator(nn.Module):
 
     def forward(self, noise: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
         """(B, 100) noise, (B,) labels -> (B, 4, T) in [-1, 1]."""
-        label = self.label_dense(self.embedding(labels)).view(-1, 4, self.quarter)
+        label = self.label_dense(self.embedding(labels)).unsqueeze(2).expand(-1, -1, self.quarter)
         noise = nn.functional.leaky_relu(self.noise_dense(noise), 0.2).view(-1, 4, self.quarter)
         h = torch.relu(self.norm1(self.deconv1(torch.cat([noise, label], dim=1))))
         h = torch.relu(self.norm2(self.conv2(nn.functional.interpolate(h, scale_factor=2, mode="nearest"))))
