@@ -253,7 +253,7 @@ def _joint_hits(scene: Scene, profile: Profile, ext: dict, semantic: str) -> tup
 
 
 def _valid_nodes(scene: Scene, nodes) -> list[int]:
-    return [n for n in nodes if isinstance(n, int) and 0 <= n < len(scene.nodes) and (scene.members is None or n in scene.members)]
+    return [n for n in nodes if isinstance(n, int) and scene.is_candidate(n)]
 
 
 def _candidates(profile: Profile, channel: str) -> list[str]:

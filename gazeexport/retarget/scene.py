@@ -65,9 +65,13 @@ class Scene:
 
         return np.array([resolve(i) for i in range(count)]) if count else np.zeros((0, 4, 4))
 
+    def is_candidate(self, index: int) -> bool:
+        """Whether mapping may use node ``index``: one of the chosen character's, or any when none was chosen."""
+        return 0 <= index < len(self.nodes) and (self.members is None or index in self.members)
+
     def candidates(self) -> list[tuple[int, SceneNode]]:
-        """(index, node) of the nodes mapping may use: the chosen character's, else all."""
-        return [(i, node) for i, node in enumerate(self.nodes) if self.members is None or i in self.members]
+        """(index, node) of the nodes mapping may use."""
+        return [(i, node) for i, node in enumerate(self.nodes) if self.is_candidate(i)]
 
     def find(self, name: str) -> list[int]:
         """Indices of the candidate nodes called ``name``."""
