@@ -4,9 +4,10 @@ Generator: noise (100) -> dense -> (4, T/4), LeakyReLU; label embedding (50) -> 
 values, held constant over the T/4 positions; concatenated (8 channels) -> ConvTranspose1d 128
 (stride 1) -> 64 -> 4, kernel 15, batch norm + ReLU between, tanh out: (4, T) channels x, y,
 pupil, blink closure, all in [-1, 1]. The paper maps the label embedding densely to (4, T/4),
-which gives every class a fixed trajectory of its own: after 6 epochs, the mean x and y of 2000
-windows of one class moved by 0.063 and 0.092 (standard deviation over the 120 frames that
-sampling uses, channel units) with that map and by 0.011 and 0.012 with the constant one; real
+which gives every class a fixed trajectory of its own: after 6 epochs of the joint model, the
+mean x and y of 2000 windows of one class moved by 0.063 and 0.092 with that map (commit
+bc5f7b8) and by 0.011 and 0.012 with the constant one (benchmarks/shared_trajectory.py: the
+standard deviation over the 120 frames sampling uses, channel units, mean of 5 classes); real
 windows start at arbitrary times, so their mean curve is flat. Where the paper doubles the
 length with stride-2 transposed convolutions, we double it by nearest-neighbour upsampling
 followed by a convolution (Odena et al. 2016): strided
