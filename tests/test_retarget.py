@@ -462,6 +462,7 @@ def test_usd_character_keeps_its_own_animation_playing(tmp_path, capfd):
     for name in ("layer.usda", "flat.usdc"):
         our_stage, ours = _skel_query(tmp_path / name)
         assert str(ours.GetAnimQuery().GetPrim().GetPath()) == "/Character/Gaze2"
+        assert (our_stage.GetStartTimeCode(), our_stage.GetEndTimeCode()) == (0.0, 239.0)  # the gaze clip's range, not Body's 400
         for time in (0.0, 20.0, 37.5, 38.25, 120.0, 239.0, 300.0, 400.0, 500.0):
             merged = np.array(ours.ComputeJointLocalTransforms(time))
             np.testing.assert_allclose(merged[0], np.array(native_body.ComputeJointLocalTransforms(time))[0], atol=1e-6)  # head: theirs
