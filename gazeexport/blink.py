@@ -1,9 +1,12 @@
 """Blink flags to an eyelid closure weight with a physiological profile.
 
-A blink run (flag 1 from its first flagged sample until the next unflagged one) closes the
-lids over ``CLOSE_S`` (about 90 ms), holds them closed until the run ends, then opens
-them over ``OPEN_S`` (about 200 ms). Both phases are smoothstep ramps, so the weight
-never jumps: fast close, slower open, as real blinks are.
+The tracker flags ``Blink`` once the lid already covers the pupil, so the lids must cover it
+on every flagged sample. For a blink run (flag 1 from its first flagged sample until the
+next unflagged one) the lids start closing ``LEAD_S`` (55 ms) before the first flagged
+sample, close over ``CLOSE_S`` (80 ms; closure ``PUPIL_COVERED`` or more from the first
+flagged sample on, full 25 ms later), hold closed until the run ends, then open over
+``OPEN_S`` (150 ms, about 1.9 times slower than closing, as real blinks do). Both phases are
+smoothstep ramps, so the weight never jumps.
 """
 
 from __future__ import annotations
@@ -12,8 +15,13 @@ import numpy as np
 
 from .runs import runs
 
-CLOSE_S = 0.09
-OPEN_S = 0.20
+LEAD_S = 0.055
+CLOSE_S = 0.08
+OPEN_S = 0.15
+PUPIL_COVERED = 0.75
+"""Closure at which the reference head's upper lid edge (24 deg above the eye's centre open,
+19.6 deg below closed, blended linearly) lies under the lower edge of a 3 mm pupil looking
+straight ahead (7.2 deg below the centre): 24 - 43.6 * 0.75 = -8.7 deg."""
 
 
 def blink_runs(time: np.ndarray, blink: np.ndarray) -> np.ndarray:
@@ -32,10 +40,11 @@ def eyelid_weights(runs: np.ndarray, times: np.ndarray) -> np.ndarray:
     """(N,) lid closure in [0, 1] at ``times`` (s) for blink ``runs`` (from blink_runs)."""
     weights = np.zeros(len(times))
     for start, end in runs:
-        closed_until = max(end, start + CLOSE_S)
-        window = slice(*np.searchsorted(times, (start, closed_until + OPEN_S)))
+        closing_from = start - LEAD_S
+        closed_until = max(end, closing_from + CLOSE_S)
+        window = slice(*np.searchsorted(times, (closing_from, closed_until + OPEN_S)))
         t = times[window]
-        closing = _smoothstep((t - start) / CLOSE_S)
+        closing = _smoothstep((t - closing_from) / CLOSE_S)
         opening = 1.0 - _smoothstep((t - closed_until) / OPEN_S)
         weights[window] = np.maximum(weights[window], np.minimum(closing, opening))
     return weights

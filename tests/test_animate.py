@@ -5,7 +5,7 @@ import pytest
 
 from conftest import synthetic_track
 from gazeexport.animate import animate, frame_times
-from gazeexport.blink import CLOSE_S, OPEN_S, blink_runs, eyelid_weights
+from gazeexport.blink import CLOSE_S, LEAD_S, OPEN_S, PUPIL_COVERED, blink_runs, eyelid_weights
 from gazeexport.filter import PEAK_VELOCITY_DEG_S, filter_gaze
 from gazeexport.gaze import converge, device_to_angles, device_to_directions, look_rotations
 from gazeexport.rotation import quaternion_matrix
@@ -46,17 +46,32 @@ def test_eyes_converge_at_focus_distance():
 def test_blink_profile_is_physiological():
     times = frame_times(2.0, 1000.0)
     weights = eyelid_weights(blink_runs(np.array([0.0, 0.5, 0.6, 2.0]), np.array([0, 1, 0, 0])), times)
-    assert weights[times < 0.5].max() == 0.0
+    moving = np.flatnonzero(weights > 0)
+    assert times[moving[0]] == pytest.approx(0.5 - LEAD_S, abs=0.002)  # closing starts before the flag
+    assert weights[np.searchsorted(times, 0.5)] >= PUPIL_COVERED  # the pupil is covered once flagged
     closed = np.flatnonzero(weights == 1.0)
-    assert times[closed[0]] == pytest.approx(0.5 + CLOSE_S, abs=0.002)  # fully closed after ~90 ms
+    assert times[closed[0]] == pytest.approx(0.5 - LEAD_S + CLOSE_S, abs=0.002)  # fully closed after 80 ms
     assert times[closed[-1]] == pytest.approx(0.6, abs=0.002)  # held until the flag drops
-    assert times[np.flatnonzero(weights > 0)[-1]] == pytest.approx(0.6 + OPEN_S, abs=0.002)  # open over ~200 ms
+    assert times[moving[-1]] == pytest.approx(0.6 + OPEN_S, abs=0.002)  # open over 150 ms
+    assert 1.5 <= OPEN_S / CLOSE_S <= 2.0  # reopening 1.5-2 x slower than closing
     assert np.abs(np.diff(weights)).max() < 1.6 / (CLOSE_S * 1000)  # a smooth ramp, never a jump
+
+
+@pytest.mark.parametrize("frames", [3, 4, 6, 9, 30])
+def test_lids_cover_the_pupil_on_every_flagged_frame(frames):
+    times = frame_times(2.0, 60.0)
+    flags = np.zeros(len(times), np.uint8)
+    flags[40 : 40 + frames] = 1
+    weights = eyelid_weights(blink_runs(times, flags), times)
+    assert weights[flags == 1].min() >= PUPIL_COVERED
+    assert weights[39] > 0  # already closing on the frame before the flag
+    if frames >= 6:  # 100 ms or more: fully closed in the middle
+        assert weights[40 + frames // 2] == 1.0
 
 
 def test_short_blink_still_closes_fully():
     weights = eyelid_weights(np.array([[0.1, 0.13]]), frame_times(1.0, 60.0))
-    assert weights.max() > 0.95 and np.abs(np.diff(weights)).max() < 0.3
+    assert weights.max() > 0.95 and np.abs(np.diff(weights)).max() < 0.4
 
 
 def test_filter_removes_spikes_and_jitter_and_keeps_saccades():
