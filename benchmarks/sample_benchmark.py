@@ -1,11 +1,12 @@
 """Benchmark of sampling: end-to-end `gazeexport sample` of 60 s, sampling 1 hour, and torch's cost.
 
 Usage: python benchmarks/sample_benchmark.py [--repeats 3]
-Prints, from one run: the wall time and peak RSS of `gazeexport sample --ocean HMLHL
---duration 60s` in a fresh process (median of the repeats), the time and peak RSS growth of
-sampling 1 hour of track with the shipped joint model (numpy), the time `import torch` takes
-in a fresh process (what the CLI would pay with a torch inference path), and the time of
-1000 generator windows through numpy and through torch (when torch is installed).
+Prints, from one run, for the default model (events) and the paper model (``--model paper``):
+the wall time and peak RSS of `gazeexport sample --ocean HMLHL --duration 60s` in a fresh
+process (median of the repeats), and the time and peak RSS growth of sampling 1 hour of track
+with the shipped joint model (numpy); then the time `import torch` takes in a fresh process
+(what the CLI would pay with a torch inference path), and the time of 1000 paper-generator
+windows through numpy and through torch (when torch is installed).
 """
 
 import argparse
@@ -19,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gan.sampling import SHIPPED, load_model, sample
+from gan.sampling import SHIPPED_SETS, load_model, sample
 
 
 def fresh_process(command: list[str], repeats: int) -> tuple[float, float]:
@@ -42,22 +43,26 @@ def main() -> None:
     args = parser.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="gazeexport-sample-"))
     cli = str(Path(sys.executable).with_name("gazeexport"))
-    seconds, peak = fresh_process([cli, "sample", "--ocean", "HMLHL", "--duration", "60s", "-o", str(folder / "clip.glb"),
-                                   "--format", "glb,usda,csv", "--force"], args.repeats)
-    print(f"gazeexport sample --ocean HMLHL --duration 60s (glb, usda, csv): {seconds:.2f} s, peak RSS {peak:.0f} MiB (median of {args.repeats})")
-
-    model = load_model(SHIPPED / "joint")
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    start = time.perf_counter()
-    arrays = sample(model, 140, 3600.0, seed=0)
-    hour_s = time.perf_counter() - start
-    growth = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024
-    print(f"sampling 1 hour ({len(arrays['time'])} frames) with the joint model: {hour_s:.2f} s, peak RSS growth {growth:.0f} MiB")
+    for name in SHIPPED_SETS:
+        seconds, peak = fresh_process([cli, "sample", "--ocean", "HMLHL", "--duration", "60s", "--model", name, "-o",
+                                       str(folder / "clip.glb"), "--format", "glb,usda,csv", "--force"], args.repeats)
+        print(f"gazeexport sample --ocean HMLHL --duration 60s --model {name} (glb, usda, csv): {seconds:.2f} s, "
+              f"peak RSS {peak:.0f} MiB (median of {args.repeats})")
+    for name, folder_of_set in SHIPPED_SETS.items():
+        model = load_model(folder_of_set / "joint")
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        start = time.perf_counter()
+        arrays = sample(model, 140, 3600.0, seed=0)
+        hour_s = time.perf_counter() - start
+        growth = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024
+        print(f"sampling 1 hour ({len(arrays['time'])} frames) with the {name} joint model: {hour_s:.2f} s, "
+              f"peak RSS growth {growth:.0f} MiB")
 
     torch_s, _ = fresh_process([sys.executable, "-c", "import torch"], args.repeats)
     bare_s, _ = fresh_process([sys.executable, "-c", "pass"], args.repeats)
     print(f"import torch in a fresh process: {torch_s - bare_s:.2f} s (over a bare interpreter's {bare_s:.2f} s)")
 
+    model = load_model(SHIPPED_SETS["paper"] / "joint")
     noise = np.random.default_rng(0).standard_normal((1000, 100)).astype(np.float32)
     labels = np.full(1000, 140)
     start = time.perf_counter()

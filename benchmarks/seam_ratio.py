@@ -10,7 +10,7 @@ from pathlib import Path
 
 from gan.generate import generate_channels
 from gan.labels import joint_class
-from gan.sampling import SHIPPED, load_model
+from gan.sampling import SHIPPED_SETS, load_model
 from gan.stats import seam_ratio
 from gazeexport.ocean import parse_code
 
@@ -20,7 +20,7 @@ CODES = ["HMLHL", "MHMLM", "LLLLL", "MMMMM", "HHHHH", "LHLHL", "HLHLH"]
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("codes", nargs="*", default=CODES)
-    parser.add_argument("--models", type=Path, default=SHIPPED)
+    parser.add_argument("--models", type=Path, default=SHIPPED_SETS["paper"])
     parser.add_argument("--minutes", type=float, default=10.0)
     args = parser.parse_args()
     model = load_model(args.models / "joint")

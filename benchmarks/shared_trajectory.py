@@ -17,14 +17,14 @@ import numpy as np
 from gan.generate import MARGIN
 from gan.labels import BIN_LETTERS, class_bins
 from gan.metrics import mean_curve_movement
-from gan.sampling import SHIPPED, load_model
+from gan.sampling import SHIPPED_SETS, load_model
 
 LABELS = (195, 0, 121, 242, 60)  # HMLHL, LLLLL, MMMMM, HHHHH, LHLHL
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--models", type=Path, default=SHIPPED)
+    parser.add_argument("--models", type=Path, default=SHIPPED_SETS["paper"])
     parser.add_argument("--windows", type=int, default=2000)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()

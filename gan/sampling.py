@@ -1,10 +1,14 @@
-"""Load a trained generator (numpy, no torch) and sample a seamless track of any length.
+"""Load a trained model (numpy, no torch) and sample a track of any length.
 
-Gaze and pupil come from the generator; blinks from the checkpoint's blink model (gan.blinks).
-
-Shipped checkpoints live in ``gan/weights``: ``joint`` and one per trait (``O`` ... ``N``).
-Tracks are at the data's 60 Hz; durations above ``MAX_DURATION_S`` are refused (memory and
-time grow linearly: split longer clips).
+Two kinds of checkpoint, told apart by their metadata's architecture:
+- ``event-mdn`` and ``event-cgan`` (``gan/weights/events``, the default, holds the one that
+  measured best): an event model (gan.event_mdn, gan.event_gan) makes fixation events, the
+  physiological renderer (gan.render) the frames;
+- ``durupinar-cgan-1d`` (``--model paper``, ``gan/weights/paper``): the seed paper's dense
+  cGAN, gaze and pupil from its generator windows stitched seamlessly (gan.generate).
+Blinks come from the checkpoint's blink model (gan.blinks) in both. Each set holds ``joint``
+and one model per trait (``O`` ... ``N``). Tracks are at the data's 60 Hz; durations above
+``MAX_DURATION_S`` are refused (memory and time grow linearly: split longer clips).
 """
 
 from __future__ import annotations
@@ -16,12 +20,17 @@ import numpy as np
 
 from gazeexport.errors import InputError
 
-from . import blinks
+from . import blinks, event_sampling
 from .checkpoint import load_checkpoint
 from .data import Normaliser
+from .event_sampling import NumpyEventGenerator, NumpyEventMDN
 from .generate import NumpyGenerator, generate_channels
 
-SHIPPED = Path(__file__).with_name("weights")
+WEIGHTS = Path(__file__).with_name("weights")
+SHIPPED_SETS = {"events": WEIGHTS / "events", "paper": WEIGHTS / "paper"}
+SHIPPED = SHIPPED_SETS["events"]
+EVENT_MODELS = {"event-mdn": NumpyEventMDN, "event-cgan": NumpyEventGenerator}  # architecture.model -> numpy class
+MOTION_KEYS = ("drift_yaw", "drift_pitch", "pupil_ar2", "blink_coupling")
 MAX_DURATION_S = 2 * 3600.0
 RATE_HZ = 60.0
 
@@ -29,9 +38,13 @@ RATE_HZ = 60.0
 @dataclass(frozen=True)
 class Model:
     name: str  # "joint" or a trait letter
-    generator: NumpyGenerator
-    normaliser: Normaliser
+    generator: NumpyGenerator | NumpyEventGenerator
+    normaliser: Normaliser | None  # the paper model's channel scale (None for the event model)
     meta: dict
+
+    @property
+    def is_event_model(self) -> bool:
+        return self.meta["architecture"]["model"] in EVENT_MODELS
 
     @property
     def class_windows(self) -> dict[int, int]:
@@ -43,31 +56,48 @@ def load_model(path: Path) -> Model:
     tensors, meta = load_checkpoint(path)
     try:
         architecture = meta["architecture"]
-        normaliser = Normaliser(**meta["normaliser"])
         blinks.rate(meta["blinks"], 0)
-        generator = NumpyGenerator(tensors, architecture)
-        generator(np.zeros((1, architecture["latent"]), np.float32), np.zeros(1, np.int64))
+        if architecture["model"] in EVENT_MODELS:
+            normaliser, generator = None, EVENT_MODELS[architecture["model"]](tensors, architecture)
+            generator.scanpaths(meta["scale"], np.zeros(1, np.int64), 1.0, np.random.default_rng(0))
+            missing = [key for key in MOTION_KEYS if key not in meta["motion"]]
+            if missing:
+                raise KeyError(f"motion.{missing[0]}")
+        else:
+            normaliser = Normaliser(**meta["normaliser"])
+            generator = NumpyGenerator(tensors, architecture)
+            generator(np.zeros((1, architecture["latent"]), np.float32), np.zeros(1, np.int64))
     except (KeyError, TypeError, ValueError, IndexError) as error:
         raise InputError(f"checkpoint {path} does not describe a usable generator: {error!r}") from None
     return Model(architecture["condition"], generator, normaliser, meta)
 
 
-def sample(model: Model, label: int, duration_s: float, seed: int) -> dict[str, np.ndarray]:
-    """time (s), x, y, pupil_mm, blink arrays of a duration_s clip for one class label."""
+def sample(model: Model, label: int, duration_s: float, seed: int, loop: bool = False) -> dict[str, np.ndarray]:
+    """time (s), x, y, pupil_mm, blink arrays of a duration_s clip for one class label; ``loop``
+    (event model only): the last frame equals the first and leads into it like any other."""
     if not 0 < duration_s <= MAX_DURATION_S:
         raise InputError(f"duration must be more than 0 s and at most {MAX_DURATION_S:g} s, not {duration_s:g} s")
     classes = model.meta["architecture"]["classes"]
     if not 0 <= label < classes:
         raise InputError(f"label {label} is outside the model's {classes} classes")
     frames = int(round(duration_s * RATE_HZ)) + 1
-    channels, _ = generate_channels(model.generator, label, frames, seed)
-    raw = model.normaliser.decode(channels)
-    blink = blinks.sample(model.meta["blinks"], label, frames, np.random.default_rng([seed, 1]))
+    if model.is_event_model:
+        raw = event_sampling.track(model, label, frames, seed, loop)
+        blink = raw[:, 3].astype(np.uint8)
+    elif loop:
+        raise InputError("--loop needs the event model (the default); the paper model's tracks do not loop")
+    else:
+        channels, _ = generate_channels(model.generator, label, frames, seed)
+        raw = model.normaliser.decode(channels)
+        blink = blinks.sample(model.meta["blinks"], label, frames, np.random.default_rng([seed, 1]))
     return {"time": np.arange(frames) / RATE_HZ, "x": raw[:, 0], "y": raw[:, 1], "pupil_mm": raw[:, 2], "blink": blink}
 
 
 def sample_windows(model: Model, labels: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """(W, T, 4) raw windows (x, y, pupil_mm, blink) for class labels: what the evidence compares."""
+    """(W, T, 4) raw windows (x, y, pupil_mm, blink) for class labels: what the evidence compares
+    (T: the paper model's window length, 300 frames, for both kinds)."""
+    if model.is_event_model:
+        return event_sampling.windows(model, np.asarray(labels), 300, rng).astype(np.float32)
     noise = rng.standard_normal((len(labels), model.generator.latent)).astype(np.float32)
     raw = model.normaliser.decode(model.generator.windows(noise, np.asarray(labels)))
     raw[..., 3] = [blinks.sample(model.meta["blinks"], int(label), raw.shape[1], rng) for label in labels]

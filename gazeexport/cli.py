@@ -141,11 +141,12 @@ def parse_duration(text: str) -> float:
     return hours * 3600 + minutes * 60 + seconds
 
 
-def pick_model(folder_or_file: Path | None, name: str, code: str):
-    """Model ``name`` ("joint" or a trait) from a checkpoint folder (default: the shipped one) or one checkpoint."""
-    from gan.sampling import SHIPPED, load_model
+def pick_model(choice: str | None, name: str, code: str):
+    """Model ``name`` ("joint" or a trait) from a shipped set (events, paper; default events),
+    a checkpoint folder or one checkpoint."""
+    from gan.sampling import SHIPPED, SHIPPED_SETS, load_model
 
-    path = Path(folder_or_file) if folder_or_file else SHIPPED
+    path = SHIPPED_SETS.get(choice, Path(choice)) if choice else SHIPPED
     model = load_model(path / name if path.is_dir() else path)
     if model.name != name:
         raise InputError(f"{path} is the {model.name} model; code {code} needs the {name} model")
@@ -157,15 +158,16 @@ def pick_model(folder_or_file: Path | None, name: str, code: str):
 @click.option("--duration", default="30s", show_default=True, help="Clip length: 30s, 2m, 1h, 1m30s (at most 2 h).")
 @click.option("--seed", default="0", show_default=True, help="Random seed (a whole number, 0 or more); the same seed gives the same files.")
 @click.option("--fps", type=float, default=60.0, show_default=True, help="Animation frames per second.")
-@click.option("--model", "model_path", type=click.Path(path_type=Path), help="A checkpoint or a folder of them (default: the shipped models).")
+@click.option("--model", "model_path", help="events (the default: event model + physiological renderer), paper (the seed paper's dense cGAN), or a checkpoint or folder of them.")
+@click.option("--loop", is_flag=True, help="Make a looping clip: the last frame equals the first and leads into it like any other frame.")
 @_character_options
 @click.option("-o", "--output", type=click.Path(path_type=Path, dir_okay=False), help=f"Output file; format from its extension ({known()}).")
 @click.option("--format", "formats", help="Comma-separated formats to write beside -o (default without -o: glb,usda,csv).")
 @click.option("--focus-distance", type=float, default=1.5, show_default=True, help="Metres to the point both eyes converge on.")
 @click.option("--no-filter", is_flag=True, help="Animate the sampled track exactly (no saccade-preserving clean-up).")
 @click.option("--force", is_flag=True, help="Replace output files that exist.")
-def sample(code, duration, seed, fps, model_path, rig_name, profile, maps, character, flatten, output, formats, focus_distance, no_filter, force) -> None:
-    """Sample personality-driven eye behaviour from the GAN and write it as animation files."""
+def sample(code, duration, seed, fps, model_path, loop, rig_name, profile, maps, character, flatten, output, formats, focus_distance, no_filter, force) -> None:
+    """Sample personality-driven eye behaviour from the trained models and write it as animation files."""
     import numpy as np
 
     from gan.sampling import sample as sample_arrays
@@ -189,7 +191,7 @@ def sample(code, duration, seed, fps, model_path, rig_name, profile, maps, chara
     condition = choose_condition(bins, joint.class_windows if joint else {}, np.random.default_rng(seed_value))
     model = joint or pick_model(model_path, condition.model, condition.code)
     click.echo(f"sampling {seconds:g} s of {condition.code} from the {condition.model} model (seed {seed_value})")
-    arrays = sample_arrays(model, condition.label, seconds, seed_value)
+    arrays = sample_arrays(model, condition.label, seconds, seed_value, loop)
     track = GazeTrack(arrays["time"], arrays["x"], arrays["y"], arrays["pupil_mm"], arrays["blink"])
     _write(paths, track, rig, fps, focus_distance, no_filter, False, force, flatten)
 
@@ -197,24 +199,33 @@ def sample(code, duration, seed, fps, model_path, rig_name, profile, maps, chara
 @cli.command()
 @click.option("--data", type=click.Path(path_type=Path), envvar="GAZEEXPORT_DATA", required=True, help="Hoppe data set folder (default: $GAZEEXPORT_DATA).")
 @click.option("--condition", type=click.Choice(["joint", *TRAITS]), default="joint", show_default=True, help="One joint model (243 classes) or one trait's model.")
-@click.option("--epochs", type=int, default=40, show_default=True)
+@click.option("--kind", type=click.Choice(["event-mdn", "event-cgan", "paper"]), default="event-mdn", show_default=True, help="event-mdn: the default model's event MDN; event-cgan: the event GAN; paper: the seed paper's dense cGAN.")
+@click.option("--steps", type=click.IntRange(min=1), help="Optimiser steps of an event model (default: 10000 for event-mdn, 12000 for event-cgan).")
+@click.option("--epochs", type=int, default=40, show_default=True, help="Epochs of the paper model.")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--stride", type=int, default=60, show_default=True, help="Frames between window starts.")
 @click.option("--strict", is_flag=True, help="The seed paper's window filter instead of the blink-aware one.")
 @click.option("--out", type=click.Path(path_type=Path, file_okay=False), default=Path("checkpoints"), show_default=True, help="Folder for checkpoints; training resumes from one found there.")
-def train(data, condition, epochs, seed, stride, strict, out) -> None:
-    """Train the conditional GAN on the Hoppe data set (CPU is enough; resumes when interrupted)."""
+def train(data, condition, kind, steps, epochs, seed, stride, strict, out) -> None:
+    """Train a model on the Hoppe data set (CPU is enough; the paper model resumes when interrupted)."""
     try:
+        from gan.event_gan import EventTrainConfig, train_events
+        from gan.event_mdn import MDNTrainConfig, train_mdn
         from gan.train import TrainConfig, train as run_training
     except ImportError as error:
         raise InputError(f"training needs torch and tqdm (pip install 'gazeexport[train]'): {error}") from None
-    stem = run_training(data, TrainConfig(condition=condition, epochs=epochs, seed=seed, stride=stride, strict=strict), out, log=click.echo)
+    if kind == "paper":
+        stem = run_training(data, TrainConfig(condition=condition, epochs=epochs, seed=seed, stride=stride, strict=strict), out, log=click.echo)
+    elif kind == "event-mdn":
+        stem = train_mdn(data, MDNTrainConfig(condition=condition, seed=seed, **({"steps": steps} if steps else {})), out, log=click.echo)
+    else:
+        stem = train_events(data, EventTrainConfig(condition=condition, seed=seed, **({"steps": steps} if steps else {})), out, log=click.echo)
     click.echo(f"wrote {stem}.safetensors and {stem}.json")
 
 
 @cli.command()
 @click.option("--data", type=click.Path(path_type=Path), envvar="GAZEEXPORT_DATA", required=True, help="Hoppe data set folder (default: $GAZEEXPORT_DATA).")
-@click.option("--model", "model_path", type=click.Path(path_type=Path), help="A checkpoint or a folder of them (default: the shipped models).")
+@click.option("--model", "model_path", help="paper (the default: the seed paper's models, whose Table 1 this reproduces), events, or a checkpoint or folder of them.")
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="Report folder to create: report.md, metrics.json, PNG figures.")
 @click.option("--windows", type=click.IntRange(min=1), default=1000, show_default=True, help="Synthetic windows per trait bin (joint model and baseline: 3 x).")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
@@ -225,11 +236,11 @@ def evaluate(data, model_path, output, windows, seed, epochs, folds, force) -> N
     """The paper's evaluation (classifier, inception scores, figures) under its protocol and a participant-disjoint one."""
     try:
         from gan.evaluation import EvalConfig, evaluate as run_evaluation, load_models
-        from gan.sampling import SHIPPED
+        from gan.sampling import SHIPPED_SETS
     except ImportError as error:
         raise InputError(f"evaluation needs torch, tqdm and matplotlib (pip install 'gazeexport[train,eval]'): {error}") from None
     check_folder_writable(output, force)
-    models = load_models(model_path or SHIPPED)
+    models = load_models(SHIPPED_SETS.get(model_path or "paper", Path(model_path or ".")))
     files = run_evaluation(data, models, EvalConfig(windows=windows, seed=seed, epochs=epochs, folds=folds), log=click.echo)
     for path in write_folder(output, files, force):
         click.echo(f"wrote {path}")

@@ -24,6 +24,13 @@ def device_to_angles(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return np.degrees(np.arctan(dx)), np.degrees(np.arctan2(dy, np.hypot(dx, 1.0)))
 
 
+def angles_to_device(yaw_deg: np.ndarray, pitch_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Device point (x, y) of the gaze ray with yaw and pitch (degrees): the inverse of device_to_angles."""
+    dx = np.tan(np.radians(yaw_deg))
+    dy = np.tan(np.radians(pitch_deg)) * np.hypot(dx, 1.0)
+    return (1.0 - dx / _HALF_TAN[0]) / 2.0, (1.0 - dy / _HALF_TAN[1]) / 2.0
+
+
 def angles_to_directions(yaw_deg: np.ndarray, pitch_deg: np.ndarray) -> np.ndarray:
     """(N, 3) unit gaze directions in head space from yaw and pitch (degrees)."""
     yaw, pitch = np.radians(yaw_deg), np.radians(pitch_deg)

@@ -210,9 +210,9 @@ def test_evaluate_end_to_end(extras, hoppe, tmp_path, capsys):
 
 def test_evaluate_is_deterministic_for_a_seed(extras, hoppe):
     from gan.evaluation import EvalConfig, evaluate, load_models
-    from gan.sampling import SHIPPED
+    from gan.sampling import SHIPPED_SETS
 
-    models = load_models(SHIPPED / "E")  # one trait model: the joint sets and figures' fallbacks drop out
+    models = load_models(SHIPPED_SETS["paper"] / "E")  # one trait model: the joint sets and figures' fallbacks drop out
     runs = [evaluate(hoppe, models, EvalConfig(windows=4, epochs=1, folds=2, seed=seed), progress=False, log=lambda _: None)
             for seed in (5, 5, 6)]
     metrics = [json.loads(files["metrics.json"]) for files in runs]

@@ -134,7 +134,7 @@ def test_decoding_drops_closures_shorter_than_a_blink():
 def test_train_command_and_bad_data(hoppe, tmp_path, capsys):
     from gazeexport.cli import main
 
-    assert main(["train", "--data", str(hoppe), "--condition", "E", "--epochs", "1", "--out", str(tmp_path / "m")]) == 0
+    assert main(["train", "--data", str(hoppe), "--kind", "paper", "--condition", "E", "--epochs", "1", "--out", str(tmp_path / "m")]) == 0
     out = capsys.readouterr().out
     assert "used 2 participants: 0, 1" in out and "wrote" in out
     tensors, meta = load_checkpoint(tmp_path / "m" / "E")

@@ -7,7 +7,7 @@ import pytest
 
 from gan.generate import generate_channels
 from gan.labels import joint_class
-from gan.sampling import SHIPPED, load_model, sample
+from gan.sampling import SHIPPED, SHIPPED_SETS, load_model, sample
 from gan.stats import seam_ratio
 from gazeexport.cli import main
 from gazeexport.ocean import parse_code
@@ -21,10 +21,12 @@ def run(capsys, *args):
     return status, captured.out, captured.err
 
 
-def test_shipped_models_load():
+@pytest.mark.parametrize("kind, folder", [("event-mdn", SHIPPED), ("durupinar-cgan-1d", SHIPPED_SETS["paper"])])
+def test_shipped_models_load(kind, folder):
     for name in ("joint", "O", "C", "E", "A", "N"):
-        model = load_model(SHIPPED / name)
+        model = load_model(folder / name)
         assert model.name == name and model.meta["architecture"]["classes"] == (243 if name == "joint" else 3)
+        assert model.meta["architecture"]["model"] == kind
 
 
 def test_default_outputs_in_current_folder(tmp_path, capsys, monkeypatch):
@@ -56,8 +58,8 @@ def test_single_letter_uses_the_trait_model(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("code", ["HMLHL", "MHMLM", "LLLLL"])
-def test_seams_are_invisible_over_ten_minutes(code):
-    model = load_model(SHIPPED / "joint")
+def test_paper_model_seams_are_invisible_over_ten_minutes(code):
+    model = load_model(SHIPPED_SETS["paper"] / "joint")
     channels, seams = generate_channels(model.generator, joint_class(parse_code(code)), 600 * 60, seed=0)
     assert len(seams) > 500 and seam_ratio(model.normaliser.decode(channels), seams) <= 1.5
 
@@ -94,6 +96,20 @@ def test_corrupted_and_mismatched_checkpoints(tmp_path, capsys):
     status, _, err = run(capsys, "sample", "--ocean", "HMLHL", "--model", str(SHIPPED / "E"), "-o", str(tmp_path / "g.csv"))
     assert status == 2 and "is the E model; code HMLHL needs the joint model" in err
     assert not (tmp_path / "g.csv").exists()
+
+
+def test_paper_model_by_name_and_loops(tmp_path, capsys):
+    status, out, _ = run(capsys, "sample", "--ocean", "HMLHL", "--duration", "5s", "--model", "paper", "-o", str(tmp_path / "p.csv"))
+    assert status == 0 and "from the joint model" in out
+    paper = read_track_csv(tmp_path / "p.csv")
+    expected = sample(load_model(SHIPPED_SETS["paper"] / "joint"), joint_class(parse_code("HMLHL")), 5.0, seed=0)
+    np.testing.assert_allclose(paper.x, expected["x"], atol=1e-6)
+    status, _, err = run(capsys, "sample", "--ocean", "HMLHL", "--model", "paper", "--loop", "-o", str(tmp_path / "q.csv"))
+    assert status == 2 and "--loop needs the event model" in err and not (tmp_path / "q.csv").exists()
+    assert run(capsys, "sample", "--ocean", "HMLHL", "--duration", "20s", "--loop", "-o", str(tmp_path / "l.csv"))[0] == 0
+    looped = read_track_csv(tmp_path / "l.csv")
+    first, last = (np.array([looped.x[k], looped.y[k], looped.pupil_mm[k], looped.blink[k]]) for k in (0, -1))
+    np.testing.assert_allclose(last, first, atol=1e-6)  # CSV precision
 
 
 def test_sample_arrays_units():

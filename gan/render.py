@@ -1,0 +1,213 @@
+"""The physiological renderer: fixation events -> a 60 Hz track (x, y, pupil mm, blink flags).
+
+Deterministic for a seed (all randomness from the ``rng`` passed in). Per event i (gan.scanpath):
+fixation i starts at s_i and holds for its duration d_i, then a saccade carries the gaze to the
+next landing point; s_{i+1} = s_i + d_i + D_i.
+
+- Saccades: duration from the main sequence D = ``MS_SLOPE_S_PER_DEG`` * A + ``MS_INTERCEPT_S``
+  (2.5 ms/deg + 21 ms), A the angle between landing points. The textbook 2.2 ms/deg measured
+  1.98 ms/deg + 13.8 ms through the 60 Hz detector (gan.realism.main_sequence), the recordings
+  2.35 ms/deg + 12.9 ms, so the slope is raised to match what the detector sees in the data.
+  The velocity profile is asymmetric,
+  the Beta(2, 3) one (position 6w^2 - 8w^3 + 3w^4 over w in [0, 1]): speed peaks at a third of
+  the saccade, as real saccades accelerate faster than they stop.
+- Fixations hold with drift: the gaze velocity (deg/frame, yaw and pitch) is the fitted AR(1)
+  process whose innovations are drawn from the recordings' residual quantiles (so its heavy
+  tails bring micro-saccades); its integral since the landing frame moves the gaze.
+- Pupil (mm): each fixation's level from its landing frame through the fitted first-order lag
+  (gan.scanpath.pupil_level), plus the fitted AR(2) fluctuation (hippus, smoothed and scaled as
+  gan.scanpath fitted it), then no per-frame
+  change over ``PUPIL_MAX_STEP_MM`` (about 5 mm/s, the light reflex's fastest constriction).
+- Blinks: the renewal model's flags (gan.blinks), each moved onto a saccade of over
+  ``gan.scanpath.COUPLED_SHIFT_DEG`` starting within ``COUPLE_WINDOW_S`` with the fitted
+  coupling probability (blinks accompany large gaze shifts).
+- Loops (``loop=True``): the last frame equals the first, and the frame before it leads into
+  it as any frame leads into the next: the event under the last frame is the first event again
+  at the same phase (the fixation durations in between scaled to fit), its drift repeats the
+  first one's, the pupil closes its remaining gap over the last ``LOOP_BLEND_S``, and no blink
+  is closer to either end than its lid motion (gazeexport.blink).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gazeexport.blink import CLOSE_S, LEAD_S, OPEN_S
+from gazeexport.gaze import angles_to_device, angles_to_directions, device_to_angles
+from gazeexport.runs import runs
+from gazeexport.track import PUPIL_RANGE_MM
+
+from .scanpath import COUPLED_SHIFT_DEG, RATE_HZ, ar2, pupil_level
+from .view import running_mean
+
+MS_SLOPE_S_PER_DEG = 0.0025
+MS_INTERCEPT_S = 0.021
+PUPIL_MAX_STEP_MM = 0.1
+COUPLE_WINDOW_S = 0.5
+LOOP_BLEND_S = 2.0
+
+
+def saccade_profile(w: np.ndarray) -> np.ndarray:
+    """Share of the saccade's amplitude covered at time fraction w in [0, 1] (Beta(2, 3) speed)."""
+    w = np.clip(w, 0.0, 1.0)
+    return w * w * (6.0 - 8.0 * w + 3.0 * w * w)
+
+
+def _amplitudes(yaw: np.ndarray, pitch: np.ndarray) -> np.ndarray:
+    """(n - 1,) angles (deg) between consecutive landing points."""
+    d = angles_to_directions(yaw, pitch)
+    return np.degrees(np.arccos(np.clip(np.sum(d[1:] * d[:-1], axis=-1), -1.0, 1.0)))
+
+
+def _ar1(phi: float, innovations: np.ndarray) -> np.ndarray:
+    out, value = np.empty(len(innovations)), 0.0
+    for k, e in enumerate(innovations.tolist()):
+        value = phi * value + e
+        out[k] = value
+    return out
+
+
+def _rate_limit(values: np.ndarray, step: float) -> np.ndarray:
+    out, value = np.empty(len(values)), float(values[0])
+    for k, target in enumerate(values.tolist()):
+        value += min(max(target - value, -step), step)
+        out[k] = value
+    return out
+
+
+def _timeline(events: np.ndarray, yaw, pitch, frames: int, phase: float, loop: bool):
+    """Fixation starts s (s), durations d (s), saccade durations D (s) and the count of events used."""
+    durations = events[:, 0].astype(np.float64).copy()
+    saccades = MS_SLOPE_S_PER_DEG * _amplitudes(yaw, pitch) + MS_INTERCEPT_S
+    end = (frames - 1) / RATE_HZ
+    if not loop:
+        first = -phase * durations[0]
+        starts = first + np.concatenate([[0.0], np.cumsum(durations[:-1] + saccades)])
+        used = min(len(events), int(np.searchsorted(starts, end, side="right")) + 1)
+        return starts[:used], durations[:used], saccades[: used - 1], used
+    # the event at the last frame is event 0 again, at the same phase; scale the fixations between
+    span = np.cumsum(durations[:-1] + saccades)  # start of event m minus start of event 0, m = 1, 2, ...
+    m = max(2, int(np.argmin(np.abs(span - end))) + 1)
+    fixed = np.sum(saccades[: m - 1]) + _loop_return(yaw, pitch, m)
+    durations[:m] *= max(end - fixed, 1e-3) / np.sum(durations[:m])
+    saccades = np.append(saccades[: m - 1], fixed - np.sum(saccades[: m - 1]))
+    first = -phase * durations[0]
+    starts = first + np.concatenate([[0.0], np.cumsum(durations[:m] + saccades)])
+    return starts, np.append(durations[:m], durations[0]), saccades, m + 1
+
+
+def _loop_return(yaw, pitch, m: int) -> float:
+    """Duration (s) of the saccade from event m - 1 back to event 0's landing point."""
+    amplitude = _amplitudes(np.array([yaw[m - 1], yaw[0]]), np.array([pitch[m - 1], pitch[0]]))[0]
+    return MS_SLOPE_S_PER_DEG * amplitude + MS_INTERCEPT_S
+
+
+def _drift(motion: dict, count: int, rng: np.random.Generator) -> np.ndarray:
+    """(count, 2) in-fixation gaze velocity (deg/frame, yaw and pitch)."""
+    columns = []
+    for axis in ("yaw", "pitch"):
+        fit = motion[f"drift_{axis}"]
+        table = np.array(fit["residual_quantiles"])
+        innovations = np.interp(rng.random(count), np.linspace(0.0, 1.0, len(table)), table)
+        columns.append(_ar1(fit["phi"], innovations))
+    return np.stack(columns, axis=1)
+
+
+def render_gaze(events: np.ndarray, motion: dict, frames: int, rng: np.random.Generator, loop: bool = False):
+    """(frames, 2) yaw, pitch (deg), landing frame of each used event, and its index in ``events``."""
+    yaw, pitch = device_to_angles(events[:, 1], events[:, 2])
+    phase = rng.random()
+    starts, durations, saccades, used = _timeline(events, yaw, pitch, frames, phase, loop)
+    index = np.arange(used) if not loop else np.append(np.arange(used - 1), 0)
+    yaw, pitch = yaw[index], pitch[index]
+    offset = int(np.floor(starts[0] * RATE_HZ))  # first rendered frame (<= 0)
+    times = np.arange(offset, frames) / RATE_HZ
+    landing = np.ceil(starts * RATE_HZ - 1e-9).astype(int) - offset  # rendered-frame index of each landing
+    velocity = _drift(motion, len(times), rng)
+    if loop:  # the repeated first event drifts as it did
+        length = len(times) - landing[-1]
+        velocity[landing[-1] :] = velocity[landing[0] : landing[0] + length]
+    moved = np.cumsum(velocity, axis=0)
+    event = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, used - 1)
+    since = times - starts[event]
+    base = np.stack([yaw, pitch], axis=1)
+    drift = moved - moved[np.minimum(landing[event], len(times) - 1)]
+    gaze = base[event] + drift
+    leaving = np.minimum(np.ceil((starts + durations) * RATE_HZ - 1e-9).astype(int) - offset - 1, len(times) - 1)
+    in_saccade = (since >= durations[event]) & (event < used - 1)
+    if in_saccade.any():
+        e = event[in_saccade]
+        origin = base[e] + moved[np.maximum(leaving[e], 0)] - moved[np.minimum(landing[e], len(times) - 1)]
+        share = saccade_profile((since[in_saccade] - durations[e]) / saccades[e])[:, None]
+        gaze[in_saccade] = (1 - share) * origin + share * base[e + 1]
+    return gaze[-offset:], landing + offset, index
+
+
+def render_pupil(levels: np.ndarray, landing: np.ndarray, motion: dict, frames: int, rng: np.random.Generator,
+                 loop: bool = False) -> np.ndarray:
+    """(frames,) pupil diameter (mm): slow level plus hippus, rate-limited (module docstring)."""
+    burn = int(5 * RATE_HZ)
+    fit = motion["pupil_ar2"]
+    hippus = ar2(fit["a1"], fit["a2"], rng.standard_normal(frames + burn) * fit["sigma_mm"])
+    hippus = fit["view_gain"] * running_mean(hippus)[burn:]
+    lead = -int(landing[0])  # the first landing is at or before frame 0: the lag starts from its level
+    pupil = pupil_level(levels, landing + lead, frames + lead)[lead:] + hippus
+    if loop:
+        blend = np.clip((np.arange(frames) - (frames - 1 - LOOP_BLEND_S * RATE_HZ)) / (LOOP_BLEND_S * RATE_HZ), 0, 1)
+        pupil = pupil + (pupil[0] - pupil[-1]) * blend * blend * (3 - 2 * blend)
+    pupil = _rate_limit(pupil, PUPIL_MAX_STEP_MM)
+    return np.clip(pupil, *PUPIL_RANGE_MM)
+
+
+def couple_blinks(flags: np.ndarray, yaw: np.ndarray, pitch: np.ndarray, probability: float,
+                  rng: np.random.Generator) -> np.ndarray:
+    """Blink flags with each blink, at ``probability``, moved to start as a large saccade starts nearby."""
+    directions = angles_to_directions(yaw, pitch)
+    step = np.degrees(np.arccos(np.clip(np.sum(directions[1:] * directions[:-1], axis=-1), -1, 1))) * RATE_HZ
+    starts, stops = runs(step > 100.0)
+    shift = np.degrees(np.arccos(np.clip(np.sum(directions[np.minimum(stops, len(yaw) - 1)] * directions[starts], axis=-1), -1, 1)))
+    big = starts[shift > COUPLED_SHIFT_DEG]
+    onsets, ends = runs(flags > 0)
+    window = COUPLE_WINDOW_S * RATE_HZ
+    out = np.zeros_like(flags)
+    for onset, end in zip(onsets, ends):
+        length = end - onset
+        if len(big) and rng.random() < probability:
+            nearest = big[np.argmin(np.abs(big - onset))]
+            if abs(nearest - onset) <= window:
+                onset = max(0, min(int(nearest) - 1, len(flags) - length))
+        out[onset : onset + length] = 1
+    return out
+
+
+def _reflect(values: np.ndarray) -> np.ndarray:
+    """Device coordinates folded back into [0, 1] at the view's edges (drift bounces off an edge
+    instead of sticking to it, as clipping would)."""
+    folded = np.abs(values) % 2.0
+    return np.where(folded > 1.0, 2.0 - folded, folded)
+
+
+def drop_edge_blinks(flags: np.ndarray) -> np.ndarray:
+    """Flags without the blinks whose lid motion would cross either end of a looping clip."""
+    out = flags.copy()
+    before = int(np.ceil(LEAD_S * RATE_HZ)) + 1
+    after = int(np.ceil(max(OPEN_S, CLOSE_S - LEAD_S) * RATE_HZ)) + 1
+    for onset, end in zip(*runs(flags > 0)):
+        if onset < before or end > len(flags) - 1 - after:
+            out[onset:end] = 0
+    return out
+
+
+def render(events: np.ndarray, motion: dict, flags: np.ndarray, rng: np.random.Generator, loop: bool = False) -> np.ndarray:
+    """(frames, 4) x, y (device space), pupil (mm), blink (0/1) for fixation events and renewal-model
+    blink flags (frames = len(flags)); ``loop``: the last frame equals the first (module docstring)."""
+    frames = len(flags)
+    (gaze, landing, index) = render_gaze(events, motion, frames, rng, loop)
+    pupil = render_pupil(events[index, 3], landing, motion, frames, rng, loop)
+    blink = couple_blinks(flags, gaze[:, 0], gaze[:, 1], motion["blink_coupling"]["probability"], rng)
+    x, y = angles_to_device(gaze[:, 0], gaze[:, 1])
+    out = np.stack([_reflect(x), _reflect(y), pupil, blink.astype(np.float64)], axis=1)
+    if loop:
+        out[:, 3] = drop_edge_blinks(out[:, 3])
+        out[-1] = out[0]
+    return out

@@ -1,0 +1,140 @@
+"""The event models and the physiological renderer, on small data made here (no data set needed)."""
+
+import numpy as np
+import pytest
+import torch
+
+from conftest import make_hoppe
+
+from gan import render
+from gan.event_gan import EventGenerator
+from gan.event_mdn import EventMDN
+from gan.event_sampling import NumpyEventGenerator, NumpyEventMDN, track
+from gan.sampling import Model
+from gan.scanpath import Segment, fixation_spans, pupil_level
+from gazeexport.gaze import angles_to_device, device_to_angles
+
+SCALE = {"log_duration_mean": -1.8, "log_duration_std": 1.0, "pupil_mean_mm": 3.0, "pupil_std_mm": 0.6}
+BLINKS = {"interval_shape": 2.0, "durations_frames": [0, 0, 0, 4, 6, 4, 2], "log_rate": [np.log(25.0)] + [0.0] * 15}
+
+
+def motion(drift: float = 0.02, coupling: float = 0.5) -> dict:
+    quantiles = np.linspace(-drift, drift, 201).tolist()
+    return {"drift_yaw": {"phi": 0.5, "residual_quantiles": quantiles},
+            "drift_pitch": {"phi": 0.5, "residual_quantiles": quantiles},
+            "pupil_ar2": {"a1": 1.88, "a2": -0.9, "sigma_mm": 0.014, "view_gain": 1.0},
+            "blink_coupling": {"probability": coupling}}
+
+
+def tiny_mdn(seed: int = 0) -> Model:
+    torch.manual_seed(seed)
+    network = EventMDN("joint")
+    tensors = {k: v.detach().numpy() for k, v in network.state_dict().items()}
+    architecture = {"model": "event-mdn", "condition": "joint", "components": 10, "order": 2, "classes": 243}
+    meta = {"architecture": architecture, "scale": SCALE, "motion": motion(), "blinks": BLINKS}
+    return Model("joint", NumpyEventMDN(tensors, architecture), None, meta)
+
+
+def step_frames() -> np.ndarray:
+    """300 frames: fixations at x 0.3, 0.6 and 0.4 joined by 3-frame saccades at frames 100 and 200."""
+    x = np.full(300, 0.3)
+    x[100:103] = [0.4, 0.5, 0.6]
+    x[103:200] = 0.6
+    x[200:203] = [0.53, 0.47, 0.4]
+    x[203:] = 0.4
+    return np.stack([x, np.full(300, 0.5), np.full(300, 3.0), np.zeros(300)], axis=1)
+
+
+def test_fixation_events_from_known_saccades():
+    frames = step_frames()
+    landing, leaving = fixation_spans(frames)
+    assert landing.tolist() == [102] and leaving.tolist() == [199]  # landing frame to the next saccade's first frame
+    events = Segment(1, (0,) * 5, frames, landing, leaving).events()
+    np.testing.assert_allclose(events, [[97 / 60, 0.6, 0.5, 3.0]])
+
+
+def test_numpy_event_models_equal_torch():
+    torch.manual_seed(1)
+    mdn, gan = EventMDN("joint"), EventGenerator("O")
+    context, labels = torch.randn(7, 2, 4), torch.arange(7) * 30
+    logits, means, log_std = mdn(context, labels)
+    ours = NumpyEventMDN({k: v.numpy() for k, v in mdn.state_dict().items()}, {"order": 2, "components": 10, "condition": "joint"})
+    for a, b in zip(ours.mixture(context.numpy().astype(np.float64), labels.numpy()), (logits, means, log_std)):
+        np.testing.assert_allclose(a, b.detach().numpy(), atol=1e-5)
+    noise, trait_labels, last = torch.randn(7, 32), torch.arange(7) % 3, torch.randn(7, 4)
+    numpy_gan = NumpyEventGenerator({k: v.numpy() for k, v in gan.state_dict().items()}, {"latent": 32, "length": 16, "condition": "O"})
+    np.testing.assert_allclose(numpy_gan(noise.numpy(), trait_labels.numpy(), last.numpy()),
+                               gan(noise, trait_labels, last).detach().numpy(), atol=1e-5)
+
+
+def test_saccades_follow_the_main_sequence_with_an_early_peak():
+    w = np.linspace(0, 1, 10001)
+    share = render.saccade_profile(w)
+    assert share[0] == 0 and share[-1] == pytest.approx(1) and np.all(np.diff(share) >= 0)
+    assert w[np.argmax(np.diff(share))] == pytest.approx(1 / 3, abs=1e-3)  # speed peaks at a third
+    amplitudes = np.array([4.0, 10.0, 20.0, 30.0])
+    for amplitude in amplitudes:  # one saccade from the centre, no drift
+        yaw = np.array([0.0, amplitude])
+        x, y = angles_to_device(yaw, np.zeros(2))
+        events = np.stack([[1.0, 2.0], x, y, [3.0, 3.0]], axis=1)
+        gaze, _, _ = render.render_gaze(events, motion(drift=0.0), 180, np.random.default_rng(0))
+        moving = np.flatnonzero((np.abs(gaze[:, 0]) > 1e-9) & (np.abs(gaze[:, 0] - amplitude) > 1e-9))
+        expected = (render.MS_SLOPE_S_PER_DEG * amplitude + render.MS_INTERCEPT_S) * 60
+        assert len(moving) == pytest.approx(expected, abs=1.0) and np.all(np.diff(moving) == 1)
+
+
+def test_renderer_physiological_bounds_and_determinism():
+    model = tiny_mdn()
+    frames = track(model, 100, 3601, seed=4)
+    assert frames.shape == (3601, 4) and np.isfinite(frames).all()
+    assert np.all((frames[:, :2] >= 0) & (frames[:, :2] <= 1))
+    assert np.abs(np.diff(frames[:, 2])).max() <= render.PUPIL_MAX_STEP_MM + 1e-12  # the light reflex's top speed
+    assert set(np.unique(frames[:, 3])) == {0.0, 1.0}
+    np.testing.assert_array_equal(frames, track(model, 100, 3601, seed=4))
+    assert not np.array_equal(frames, track(model, 100, 3601, seed=5))
+
+
+def test_blinks_move_onto_large_saccades():
+    yaw = np.where(np.arange(600) < 300, -10.0, 10.0)
+    yaw[300:303] = [-5.0, 0.0, 5.0]
+    flags = np.zeros(600, np.uint8)
+    flags[280:289] = 1
+    moved = render.couple_blinks(flags, yaw, np.zeros(600), 1.0, np.random.default_rng(0))
+    assert np.flatnonzero(moved).tolist() == list(range(298, 307))  # same length, starting with the saccade
+    kept = render.couple_blinks(flags, yaw, np.zeros(600), 0.0, np.random.default_rng(0))
+    np.testing.assert_array_equal(kept, flags)
+
+
+def test_pupil_level_lags_the_fixations():
+    level = pupil_level(np.array([3.0, 5.0]), np.array([0, 60]), 240)
+    assert level[59] == 3.0 and 3.0 < level[61] < level[120] < 5.0
+    assert level[60 + 60] == pytest.approx(3.0 + 2.0 * (1 - np.exp(-1.0)), abs=0.05)  # one time constant
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_loops_lead_back_into_their_first_frame(seed):
+    frames = track(tiny_mdn(), 40, 601, seed=seed, loop=True)
+    np.testing.assert_array_equal(frames[-1], frames[0])
+    yaw, pitch = device_to_angles(frames[:, 0], frames[:, 1])
+    steps = np.hypot(np.diff(yaw), np.diff(pitch))
+    assert steps[-1] <= np.percentile(steps, 99)  # the wrap is a step like any other
+    assert np.abs(frames[-2, 2] - frames[-1, 2]) <= render.PUPIL_MAX_STEP_MM + 1e-12
+    blink = frames[:, 3]
+    assert blink[:5].max() == 0 and blink[-11:].max() == 0  # no blink cut in two by the wrap
+
+
+@pytest.mark.parametrize("kind", ["event-mdn", "event-cgan"])
+def test_training_an_event_model_is_deterministic_and_samples(tmp_path, capsys, kind):
+    from gazeexport.cli import main
+
+    hoppe = make_hoppe(tmp_path / "hoppe", {0: (1, 2, 3, 1, 2), 1: (3, 3, 1, 2, 1)})
+    for run in ("a", "b"):
+        assert main(["train", "--data", str(hoppe), "--kind", kind, "--steps", "20", "--out", str(tmp_path / run)]) == 0
+    assert "used 2 participants: 0, 1" in capsys.readouterr().out
+    for suffix in (".safetensors", ".json"):
+        assert (tmp_path / "a" / f"joint{suffix}").read_bytes() == (tmp_path / "b" / f"joint{suffix}").read_bytes()
+    status = main(["sample", "--ocean", "HMLHL", "--duration", "4s", "--model", str(tmp_path / "a"), "-o", str(tmp_path / "t.csv")])
+    assert status == 0 and (tmp_path / "t.csv").exists()
+    from gan.sampling import load_model
+    motion = load_model(tmp_path / "a" / "joint").meta["motion"]
+    assert 0 < motion["pupil_ar2"]["view_gain"] and -1 < motion["drift_yaw"]["phi"] < 1
