@@ -26,7 +26,9 @@ thread count give the same numbers):
    frame, averaged over frames) of x, y and pupil, real against synthetic, per trait and bin
    and within one joint code; and the shared trajectory: how far the mean curve of a bin's
    windows moves over time (gan.metrics.mean_curve_movement).
-6. Per trait and bin, the distributions of saccade amplitude, fixation duration, blink duration
+6. Realism in the animation view (gan.realism_report): the evaluated joint model with data codes,
+   ``others`` (e.g. the other shipped set) and the baseline against the real windows.
+7. Per trait and bin, the distributions of saccade amplitude, fixation duration, blink duration
    and inter-blink interval (gan.events), on the raw windows and after the animation's filter,
    as Wasserstein-1 distances (gan.metrics) from the real windows of that bin: for the trait
    model, the joint model (both code draws) and the baseline (whose one pooled set is
@@ -49,7 +51,7 @@ from tqdm import tqdm
 
 from gazeexport.errors import InputError
 
-from . import baseline, figures
+from . import baseline, figures, realism_report
 from .classifier import HEADS, participant_folds, random_split, targets, train_classifier
 from .data import labels_for, load_recordings, make_windows
 from .events import MEASURES, detect
@@ -98,8 +100,10 @@ def load_models(path: Path) -> dict[str, Model]:
     return models
 
 
-def evaluate(data: Path, models: dict[str, Model], config: EvalConfig, progress: bool = True, log=print) -> dict[str, bytes]:
-    """Run the whole evaluation; returns {file name: bytes} of the report folder."""
+def evaluate(data: Path, models: dict[str, Model], config: EvalConfig, progress: bool = True, log=print,
+             others: dict[str, Model] | None = None) -> dict[str, bytes]:
+    """Run the whole evaluation; returns {file name: bytes} of the report folder. ``others``: more
+    joint models (by name, e.g. the other shipped set) for the realism comparison."""
     if config.windows < 1 or config.epochs < 1 or config.folds < 2 or not 0 < config.test_fraction < 1:
         raise InputError(f"windows and epochs must be at least 1, folds at least 2 and the test fraction in (0, 1), not {config}")
     started = time.perf_counter()
@@ -138,6 +142,8 @@ def evaluate(data: Path, models: dict[str, Model], config: EvalConfig, progress:
         "mean_curve_movement": _mean_curve_movement(real, bins, sets, config),
         "distributions": _distributions(events, bins, sets),
     }
+    log("realism in the animation view")
+    metrics["realism"] = _realism(real, bins, owners, sets, models, others or {}, config)
     metrics["targets"] = _targets(metrics)
     files = _figures(real, bins, sets, events, metrics, config)
     metrics["wall_time_s"] = round(time.perf_counter() - started, 1)  # from reading the data to the last figure
@@ -165,6 +171,19 @@ def _synthetic(models: dict[str, Model], fitted: baseline.Baseline, bins: np.nda
             windows = baseline.sample(fitted, 3 * n, rng)
         sets[name] = (windows, requested)
     return sets
+
+
+def _realism(real, bins, owners, sets, models, others: dict[str, Model], config: EvalConfig) -> dict:
+    """gan.realism_report.compare of the joint models (data codes) and the baseline against the real windows."""
+    rng = np.random.default_rng([config.seed, 2])
+    sources = {}
+    if "joint-data" in sets:
+        sources[f"evaluated ({models['joint'].meta['architecture']['model']})"] = sets["joint-data"]
+    for name, model in others.items():
+        drawn = bins[rng.integers(len(bins), size=3 * config.windows)]
+        sources[name] = (sample_windows(model, labels_for(drawn, "joint"), rng), drawn)
+    sources["baseline"] = (sets["baseline"][0], bins[rng.integers(len(bins), size=len(sets["baseline"][0]))])
+    return realism_report.compare(real, bins, owners, sources, config.seed)
 
 
 def _mode(labels: np.ndarray) -> int:
@@ -529,6 +548,10 @@ def report(metrics: dict) -> str:
     lines += ["## Distributions (event detector: gan.events; raw windows, and after the animation's filter)", ""]
     lines += distribution_summary(metrics["distributions"], metrics["targets"]["distributions"]) + [""]
     lines += distribution_detail(metrics["distributions"])
+    lines += ["## Realism in the animation view (gan.realism)", "",
+              "What a viewer sees: a 5-frame median on gaze and pupil and a 150 ms mean on the pupil, alike for every "
+              "source; joint models with the real windows' codes, the baseline given random real windows' bins.", ""]
+    lines += realism_report.markdown(metrics["realism"])
     lines += ["## Targets", ""] + _verdicts(metrics["targets"]) + [""]
     lines += ["## Figures", ""] + [f"![{name}]({name})" for name in FIGURES] + [""]
     return "\n".join(lines)

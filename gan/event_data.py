@@ -3,22 +3,33 @@
 ``prepare`` reads the data set once: the cleaned recordings (gan.data), their segments and
 fixation events (gan.scanpath), runs of consecutive events for training, and the blink-aware
 windows the blink model and per-bin statistics are fitted on. ``EventScale`` maps raw events
-(duration s, x, y device space, pupil mm) to model channels: log duration standardised, x and
-y as 2v - 1, pupil standardised, over the training events.
+(duration s, x, y device space) to model channels: log duration standardised, x and
+y as 2v - 1. ``fit_pupil`` fits the slow pupil level (gan.scanpath.Segment.slow_pupil, every
+``PUPIL_STEP`` frames) as the label's mean (a least-squares intercept plus one term per trait and
+bin, ridge ``RIDGE``: the same additive form as the label embedding, so every code has a level)
+plus a stationary AR(1) deviation: its spread, and its time constant from the correlation of
+deviations ``PUPIL_LAG_STEPS`` x ``PUPIL_STEP`` frames (2 s) apart. A per-event pupil drawn by an
+autoregressive event model drifted away from its code's level (by 0.6-0.9 mm in most codes:
+near-unit autocorrelation amplifies a tiny bias), so the pupil is its own process.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from . import blinks, scanpath
+from .event_sampling import bin_design
 from .data import DataSummary, Recording, labels_for, load_recordings, make_windows
 from .labels import JOINT_CLASSES, TRAITS
 from .stats import per_bin_stats
 from .train import class_windows, git_revision
+
+RIDGE = 1e-2
+PUPIL_STEP = 30
+PUPIL_LAG_STEPS = 4
 
 
 @dataclass(frozen=True)
@@ -27,24 +38,44 @@ class EventScale:
 
     log_duration_mean: float
     log_duration_std: float
-    pupil_mean_mm: float
-    pupil_std_mm: float
 
     @classmethod
     def fit(cls, events: np.ndarray) -> "EventScale":
         log_duration = np.log(events[..., 0])
-        return cls(float(log_duration.mean()), float(max(log_duration.std(), 1e-3)),
-                   float(events[..., 3].mean()), float(max(events[..., 3].std(), 1e-3)))
+        return cls(float(log_duration.mean()), float(max(log_duration.std(), 1e-3)))
 
     def encode(self, events: np.ndarray) -> np.ndarray:
         out = np.empty(events.shape, np.float32)
         out[..., 0] = (np.log(events[..., 0]) - self.log_duration_mean) / self.log_duration_std
         out[..., 1:3] = 2 * events[..., 1:3] - 1
-        out[..., 3] = (events[..., 3] - self.pupil_mean_mm) / self.pupil_std_mm
         return out
 
     def to_json(self) -> dict:
-        return {k: round(v, 6) for k, v in asdict(self).items()}
+        return {"log_duration_mean": round(self.log_duration_mean, 6), "log_duration_std": round(self.log_duration_std, 6)}
+
+
+def fit_pupil(parts: list[scanpath.Segment], condition: str) -> dict:
+    """The slow pupil level per personality (module docstring), JSON-ready."""
+    traits = 5 if condition == "joint" else 1
+    levels, labels, pairs = [], [], []
+    for segment in parts:
+        slow = segment.slow_pupil()[::PUPIL_STEP]
+        levels.append(slow)
+        labels.append(np.full(len(slow), labels_for(np.array([segment.bins]), condition)[0]))
+    level, label = np.concatenate(levels), np.concatenate(labels)
+    design = bin_design(label, traits)
+    offset = np.linalg.solve(design.T @ design + RIDGE * np.eye(design.shape[1]), design.T @ level)
+    deviation = level - design @ offset
+    start = 0
+    for part in levels:  # deviations PUPIL_LAG_STEPS apart within one segment
+        d = deviation[start : start + len(part)]
+        pairs.append(np.stack([d[:-PUPIL_LAG_STEPS], d[PUPIL_LAG_STEPS:]], axis=1))
+        start += len(part)
+    pairs = np.concatenate(pairs)
+    correlation = float(np.clip(np.corrcoef(pairs.T)[0, 1], 0.05, 0.999))
+    lag_s = PUPIL_LAG_STEPS * PUPIL_STEP / scanpath.RATE_HZ
+    return {"offset_mm": [round(float(v), 6) for v in offset], "traits": traits,
+            "level_sd_mm": round(float(deviation.std()), 6), "level_tau_s": round(-lag_s / np.log(correlation), 4)}
 
 
 @dataclass
@@ -80,6 +111,7 @@ def checkpoint_meta(prepared: Prepared, architecture: dict, scale: EventScale, c
         "architecture": {**architecture, "classes": JOINT_CLASSES if condition == "joint" else 3},
         "scale": scale.to_json(),
         "motion": scanpath.fit_motion(prepared.segments),
+        "pupil": fit_pupil(prepared.segments, condition),
         "labels": {"traits": TRAITS, "bins": "0 low, 1 medium, 2 high",
                    "joint": "class = sum(bin[i] * 3 ** (4 - i)) over O, C, E, A, N"},
         "data": {"used": summary.used, "skipped": {str(k): v for k, v in summary.skipped.items()},

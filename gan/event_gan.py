@@ -1,15 +1,15 @@
 """The event-level conditional GAN (torch): sequences of fixation events, conditioned on personality.
 
-Events (gan.scanpath): per fixation, duration, landing point and pupil level, as the 4
-channels of gan.event_data.EventScale.
+Events (gan.scanpath): per fixation, duration and landing point, as the 3 channels of
+gan.event_data.EventScale.
 
 - Generator: noise (``LATENT``), the label embedding (gan.models.LabelEmbedding: the joint model
   sums one embedding per trait, so the 243 codes compose from the bins the data shows) and the
   event before the sequence (its context) -> two dense layers of ``HIDDEN`` (LeakyReLU 0.2) ->
-  ``LENGTH`` events; x and y through tanh, the pupil as a change from the context's. Chaining
+  ``LENGTH`` events; x and y through tanh. Chaining
   sequences, each with the previous one's last event as context, gives scanpaths of any length.
-- Discriminator: the context, the events, their differences (saccade vectors, pupil and
-  duration changes) and its own label embedding -> two dense layers of ``HIDDEN`` -> a logit.
+- Discriminator: the context, the events, their differences (saccade vectors and duration
+  changes) and its own label embedding -> two dense layers of ``HIDDEN`` -> a logit.
   Binary cross-entropy, Adam, betas (0.5, 0.9). (Spectral norm with a hinge loss, and a
   projection term for the label, trained worse here: after 4000 steps the y mean of the
   generated landings was off by 0.3 and fixation durations ran at the 4 s cap.)
@@ -35,7 +35,7 @@ from .models import LabelEmbedding
 LATENT = 32
 HIDDEN = 256
 LENGTH = 16
-FEATURES = 4
+FEATURES = 3  # log duration, x, y
 
 
 class EventGenerator(nn.Module):
@@ -47,12 +47,12 @@ class EventGenerator(nn.Module):
         self.out = nn.Linear(HIDDEN, LENGTH * FEATURES)
 
     def forward(self, noise: torch.Tensor, labels: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
-        """(B, LENGTH, 4) model channels after the (B, 4) context event."""
+        """(B, LENGTH, 3) model channels after the (B, 3) context event."""
         h = torch.cat([noise, self.embedding(labels), context], dim=1)
         h = nn.functional.leaky_relu(self.hidden1(h), 0.2)
         h = nn.functional.leaky_relu(self.hidden2(h), 0.2)
         raw = self.out(h).view(-1, LENGTH, FEATURES)
-        return torch.cat([raw[..., :1], torch.tanh(raw[..., 1:3]), context[:, None, 3:] + raw[..., 3:]], dim=-1)
+        return torch.cat([raw[..., :1], torch.tanh(raw[..., 1:3])], dim=-1)
 
 
 class EventDiscriminator(nn.Module):
@@ -116,7 +116,7 @@ def train_events(data: Path, config: EventTrainConfig, out: Path, progress: bool
         if step % 50 == 0:
             bar.set_postfix(d=f"{loss_d.item():.3f}", g=f"{loss_g.item():.3f}")
     architecture = {"model": "event-cgan", "condition": config.condition, "latent": LATENT, "hidden": HIDDEN,
-                    "length": LENGTH, "channels": ["log_duration", "x", "y", "pupil"]}
+                    "length": LENGTH, "channels": ["log_duration", "x", "y"]}
     meta = checkpoint_meta(prepared, architecture, scale, config.condition, asdict(config))
     Path(out).mkdir(parents=True, exist_ok=True)
     stem = Path(out) / config.condition

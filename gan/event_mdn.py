@@ -1,10 +1,10 @@
 """The non-adversarial event model (torch): an autoregressive mixture density network over fixation events.
 
-Same events and channels as gan.event_gan (gan.event_data.EventScale). Each event is drawn given the two
-before it and the personality: the two previous events' channels and the label embedding
+Same events and channels as gan.event_gan (gan.event_data.EventScale). Each event is drawn given the
+``ORDER`` (4) before it and the personality: those events' channels and the label embedding
 (gan.models.LabelEmbedding, summed per trait for the joint model, so unseen codes compose) ->
 two dense layers of ``HIDDEN`` (LeakyReLU 0.2) -> a mixture of ``COMPONENTS`` Gaussians with
-diagonal covariance over the 4 channels (weights, means, log standard deviations). Trained
+diagonal covariance over the 3 channels (weights, means, log standard deviations). Trained
 by maximum likelihood (Bishop 1994), Adam 1e-3, so it needs no discriminator and cannot
 collapse onto a few modes the way a GAN can.
 """
@@ -26,10 +26,10 @@ from .event_data import EventScale, checkpoint_meta, prepare
 from .labels import TRAITS
 from .models import LabelEmbedding
 
-HIDDEN = 128
+HIDDEN = 256
 COMPONENTS = 10
-ORDER = 2  # events of context
-FEATURES = 4
+ORDER = 4  # events of context
+FEATURES = 3  # log duration, x, y
 MIN_LOG_STD = -4.0
 
 
@@ -42,7 +42,7 @@ class EventMDN(nn.Module):
         self.out = nn.Linear(HIDDEN, COMPONENTS * (1 + 2 * FEATURES))
 
     def forward(self, context: torch.Tensor, labels: torch.Tensor):
-        """Mixture logits (B, K), means (B, K, 4) and log standard deviations (B, K, 4) of the next event."""
+        """Mixture logits (B, K), means (B, K, 3) and log standard deviations (B, K, 3) of the next event."""
         h = torch.cat([context.flatten(1), self.embedding(labels)], dim=1)
         h = nn.functional.leaky_relu(self.hidden2(nn.functional.leaky_relu(self.hidden1(h), 0.2)), 0.2)
         out = self.out(h)
@@ -52,7 +52,7 @@ class EventMDN(nn.Module):
 
 
 def negative_log_likelihood(model: EventMDN, context, labels, target) -> torch.Tensor:
-    """Mean negative log-likelihood (nats per event) of (B, 4) targets."""
+    """Mean negative log-likelihood (nats per event) of (B, 3) targets."""
     logits, means, log_std = model(context, labels)
     z = (target[:, None] - means) / log_std.exp()
     per_component = -0.5 * (z**2).sum(-1) - log_std.sum(-1) - 0.5 * FEATURES * np.log(2 * np.pi)
@@ -62,7 +62,7 @@ def negative_log_likelihood(model: EventMDN, context, labels, target) -> torch.T
 @dataclass
 class MDNTrainConfig:
     condition: str = "joint"
-    steps: int = 10000
+    steps: int = 20000
     seed: int = 0
     batch: int = 256
     learning_rate: float = 1e-3
@@ -96,7 +96,7 @@ def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = Tr
     with torch.no_grad():
         full = negative_log_likelihood(model, encoded[:, :ORDER], labels, encoded[:, ORDER]).item()
     architecture = {"model": "event-mdn", "condition": config.condition, "hidden": HIDDEN, "components": COMPONENTS,
-                    "order": ORDER, "channels": ["log_duration", "x", "y", "pupil"]}
+                    "order": ORDER, "channels": ["log_duration", "x", "y"]}
     meta = checkpoint_meta(prepared, architecture, scale, config.condition, asdict(config))
     meta["training_nll"] = round(full, 5)
     Path(out).mkdir(parents=True, exist_ok=True)

@@ -5,11 +5,11 @@ torch's), and each makes scanpaths of any length that start from the average eve
 ``BURN_IN`` sequences (``BURN_IN`` x 16 events) early, so the first kept event is a typical one:
 - ``NumpyEventGenerator`` (gan.event_gan): a chain of generated sequences, each with the
   previous one's last event as its context;
-- ``NumpyEventMDN`` (gan.event_mdn): one event at a time from the mixture given the two before
+- ``NumpyEventMDN`` (gan.event_mdn): one event at a time from the mixture given the ones before
   (a landing point outside the view is drawn again, up to ``REDRAWS`` times).
 Events are decoded with the checkpoint's scale: durations kept within [1 frame,
-``MAX_FIXATION_S``], landing points within the view, pupil within the track's range. gan.render
-turns them into frames, with blinks from the checkpoint's blink model.
+``MAX_FIXATION_S``], landing points within the view. gan.render turns them into frames, with the
+checkpoint's pupil level for the label (``pupil_offset``) and blinks from its blink model.
 """
 
 from __future__ import annotations
@@ -33,31 +33,43 @@ def _leaky(v: np.ndarray) -> np.ndarray:
     return np.where(v > 0, v, 0.2 * v)
 
 
+def bin_design(labels: np.ndarray, traits: int) -> np.ndarray:
+    """(N, 1 + 3 traits): an intercept and a 0/1 column per trait and bin of each class label
+    (the joint class's base-3 digits O..N; a trait model's label is its bin)."""
+    labels = np.asarray(labels)
+    columns = [np.ones(len(labels))]
+    for index in range(traits):
+        bins = (labels // 3 ** (traits - 1 - index)) % 3
+        columns += [(bins == b).astype(float) for b in range(3)]
+    return np.stack(columns, axis=1)
+
+
+def pupil_offset(pupil: dict, label: int) -> float:
+    """The label's mean slow pupil level (mm) under the checkpoint's additive fit (gan.event_data.fit_pupil)."""
+    return float(bin_design(np.array([label]), pupil["traits"])[0] @ np.array(pupil["offset_mm"]))
+
+
 def decode(channels: np.ndarray, scale: dict) -> np.ndarray:
-    """(..., 4) model channels -> raw events: duration (s), x, y (device space), pupil (mm)."""
+    """(..., 3) model channels -> raw events: duration (s), x, y (device space)."""
     out = np.empty(channels.shape, np.float64)
     duration = np.exp(channels[..., 0] * scale["log_duration_std"] + scale["log_duration_mean"])
     out[..., 0] = np.clip(duration, 1.0 / RATE_HZ, MAX_FIXATION_S)
     out[..., 1:3] = np.clip((channels[..., 1:3] + 1.0) / 2.0, 0.0, 1.0)
-    out[..., 3] = np.clip(channels[..., 3] * scale["pupil_std_mm"] + scale["pupil_mean_mm"], *PUPIL_RANGE_MM)
     return out
 
 
 def clamp(channels: np.ndarray, scale: dict) -> np.ndarray:
-    """Channels held to what ``decode`` can express (durations and pupils in range, landings in the
-    view), so an extreme draw fed back as context cannot push the chain out of the data's range."""
+    """Channels held to what ``decode`` can express (durations in range, landings in the view), so
+    an extreme draw fed back as context cannot push the chain out of the data's range."""
     low_duration = (np.log(1.0 / RATE_HZ) - scale["log_duration_mean"]) / scale["log_duration_std"]
     high_duration = (np.log(MAX_FIXATION_S) - scale["log_duration_mean"]) / scale["log_duration_std"]
-    low_pupil, high_pupil = ((np.array(PUPIL_RANGE_MM) - scale["pupil_mean_mm"]) / scale["pupil_std_mm"]).tolist()
-    low = np.array([low_duration, -1.0, -1.0, low_pupil])
-    high = np.array([high_duration, 1.0, 1.0, high_pupil])
-    return np.clip(channels, low, high)
+    return np.clip(channels, [low_duration, -1.0, -1.0], [high_duration, 1.0, 1.0])
 
 
-def _chain(step, count: int, scale: dict, seconds: float) -> np.ndarray:
-    """(count, n, 4) raw events from ``step()`` -> (count, k, 4) channels, after ``BURN_IN`` x 16 events,
-    until every row lasts ``seconds`` plus the longest fixation."""
-    chunks, covered, burnt = [], np.zeros(count), 0
+def _chain(step, rows: int, scale: dict, seconds: float) -> np.ndarray:
+    """(rows, k, 3) raw events from ``step()``, which makes (rows, n, 3) channels at a time: after
+    ``BURN_IN`` x 16 events, until every row lasts ``seconds`` plus the longest fixation."""
+    chunks, covered, burnt = [], np.zeros(rows), 0
     while burnt < BURN_IN * SEQUENCE or covered.min() < seconds + MAX_FIXATION_S:
         channels = step()
         if burnt < BURN_IN * SEQUENCE:
@@ -69,7 +81,7 @@ def _chain(step, count: int, scale: dict, seconds: float) -> np.ndarray:
 
 
 class NumpyEventGenerator:
-    """The event GAN's generator: __call__(noise (B, latent), labels (B,), context (B, 4)) -> (B, length, 4)."""
+    """The event GAN's generator: __call__(noise (B, latent), labels (B,), context (B, 3)) -> (B, length, 3)."""
 
     def __init__(self, tensors: dict[str, np.ndarray], architecture: dict):
         self.t = {k: v.astype(np.float64) for k, v in tensors.items()}
@@ -78,12 +90,12 @@ class NumpyEventGenerator:
 
     def __call__(self, noise: np.ndarray, labels: np.ndarray, context: np.ndarray) -> np.ndarray:
         h = np.concatenate([noise, _embed(self.t, self.traits, labels), context], axis=1)
-        raw = _mlp(self.t, h).reshape(len(h), self.length, 4)
-        return np.concatenate([raw[..., :1], np.tanh(raw[..., 1:3]), context[:, None, 3:] + raw[..., 3:]], axis=-1)
+        raw = _mlp(self.t, h).reshape(len(h), self.length, 3)
+        return np.concatenate([raw[..., :1], np.tanh(raw[..., 1:3])], axis=-1)
 
     def scanpaths(self, scale: dict, labels: np.ndarray, seconds: float, rng: np.random.Generator) -> np.ndarray:
-        """(B, n, 4) raw fixation events per label, lasting at least ``seconds`` in each row."""
-        context = np.zeros((len(labels), 4))
+        """(B, n, 3) raw fixation events per label, lasting at least ``seconds`` in each row."""
+        context = np.zeros((len(labels), 3))
 
         def step():
             nonlocal context
@@ -94,7 +106,7 @@ class NumpyEventGenerator:
 
 
 class NumpyEventMDN:
-    """The event MDN: mixture(context (B, order, 4), labels (B,)) -> logits (B, K), means and log stds (B, K, 4)."""
+    """The event MDN: mixture(context (B, order, 3), labels (B,)) -> logits (B, K), means and log stds (B, K, 3)."""
 
     def __init__(self, tensors: dict[str, np.ndarray], architecture: dict):
         self.t = {k: v.astype(np.float64) for k, v in tensors.items()}
@@ -104,29 +116,29 @@ class NumpyEventMDN:
     def mixture(self, context: np.ndarray, labels: np.ndarray):
         out = _mlp(self.t, np.concatenate([context.reshape(len(context), -1), _embed(self.t, self.traits, labels)], axis=1))
         k = self.components
-        rest = out[:, k:].reshape(len(out), k, 8)
-        return out[:, :k], rest[..., :4], np.maximum(rest[..., 4:], MIN_LOG_STD)
+        rest = out[:, k:].reshape(len(out), k, 6)
+        return out[:, :k], rest[..., :3], np.maximum(rest[..., 3:], MIN_LOG_STD)
 
     def scanpaths(self, scale: dict, labels: np.ndarray, seconds: float, rng: np.random.Generator) -> np.ndarray:
-        """(B, n, 4) raw fixation events per label, lasting at least ``seconds`` in each row."""
+        """(B, n, 3) raw fixation events per label, lasting at least ``seconds`` in each row."""
         labels = np.asarray(labels)
-        context = np.zeros((len(labels), self.order, 4))
+        context = np.zeros((len(labels), self.order, 3))
         rows = np.arange(len(labels))
 
         def step():
             nonlocal context
-            made = np.empty((len(labels), SEQUENCE, 4))
+            made = np.empty((len(labels), SEQUENCE, 3))
             for k in range(SEQUENCE):
                 logits, means, log_std = self.mixture(context, labels)
                 weights = np.exp(logits - logits.max(axis=1, keepdims=True))
                 cumulative = np.cumsum(weights / weights.sum(axis=1, keepdims=True), axis=1)
                 chosen = np.minimum((cumulative < rng.random((len(labels), 1))).sum(axis=1), self.components - 1)
-                event = means[rows, chosen] + np.exp(log_std[rows, chosen]) * rng.standard_normal((len(labels), 4))
+                event = means[rows, chosen] + np.exp(log_std[rows, chosen]) * rng.standard_normal((len(labels), 3))
                 for _ in range(REDRAWS):  # landing points outside the view are drawn again
                     outside = np.abs(event[:, 1:3]).max(axis=1) > 1.0
                     if not outside.any():
                         break
-                    again = means[rows, chosen] + np.exp(log_std[rows, chosen]) * rng.standard_normal((len(labels), 4))
+                    again = means[rows, chosen] + np.exp(log_std[rows, chosen]) * rng.standard_normal((len(labels), 3))
                     event[outside] = again[outside]
                 event = clamp(event, scale)
                 made[:, k] = event
@@ -155,7 +167,8 @@ def track(model, label: int, frames: int, seed: int, loop: bool = False) -> np.n
     rng = np.random.default_rng([seed, 2])
     events = model.generator.scanpaths(model.meta["scale"], np.array([label]), frames / RATE_HZ, rng)[0]
     flags = blinks.sample(model.meta["blinks"], label, frames, np.random.default_rng([seed, 1]))
-    return render.render(events, model.meta["motion"], flags, rng, loop)
+    pupil = model.meta["pupil"]
+    return render.render(events, model.meta["motion"], pupil | {"level_mm": pupil_offset(pupil, label)}, flags, rng, loop)
 
 
 def windows(model, labels: np.ndarray, frames: int, rng: np.random.Generator) -> np.ndarray:
@@ -164,5 +177,6 @@ def windows(model, labels: np.ndarray, frames: int, rng: np.random.Generator) ->
     out = np.empty((len(labels), frames, 4))
     for row, (label, scanpath) in enumerate(zip(labels, events)):
         flags = blinks.sample(model.meta["blinks"], int(label), frames, rng)
-        out[row] = render.render(scanpath, model.meta["motion"], flags, rng)
+        pupil = model.meta["pupil"] | {"level_mm": pupil_offset(model.meta["pupil"], int(label))}
+        out[row] = render.render(scanpath, model.meta["motion"], pupil, flags, rng)
     return out

@@ -13,9 +13,11 @@ next landing point; s_{i+1} = s_i + d_i + D_i.
   the saccade, as real saccades accelerate faster than they stop.
 - Fixations hold with drift: the gaze velocity (deg/frame, yaw and pitch) is the fitted AR(1)
   process whose innovations are drawn from the recordings' residual quantiles (so its heavy
-  tails bring micro-saccades); its integral since the landing frame moves the gaze.
-- Pupil (mm): each fixation's level from its landing frame through the fitted first-order lag
-  (gan.scanpath.pupil_level), plus the fitted AR(2) fluctuation (hippus, smoothed and scaled as
+  tails bring micro-saccades), scaled by exp(a) with a a slow AR(1) process (time constant
+  ``ACTIVITY_S``) of the fitted spread, so calm and busy stretches alternate as in the
+  recordings; its integral since the landing frame moves the gaze.
+- Pupil (mm): the label's slow level (gan.event_data.fit_pupil) plus its stationary AR(1)
+  deviation (the fitted spread and time constant), plus the fitted AR(2) fluctuation (hippus, smoothed and scaled as
   gan.scanpath fitted it), then no per-frame
   change over ``PUPIL_MAX_STEP_MM`` (about 5 mm/s, the light reflex's fastest constriction).
 - Blinks: the renewal model's flags (gan.blinks), each moved onto a saccade of over
@@ -37,7 +39,8 @@ from gazeexport.gaze import angles_to_device, angles_to_directions, device_to_an
 from gazeexport.runs import runs
 from gazeexport.track import PUPIL_RANGE_MM
 
-from .scanpath import COUPLED_SHIFT_DEG, RATE_HZ, ar2, pupil_level
+from .blinks import REFRACTORY_S
+from .scanpath import COUPLED_SHIFT_DEG, RATE_HZ, ar2
 from .view import running_mean
 
 MS_SLOPE_S_PER_DEG = 0.0025
@@ -45,6 +48,7 @@ MS_INTERCEPT_S = 0.021
 PUPIL_MAX_STEP_MM = 0.1
 COUPLE_WINDOW_S = 0.5
 LOOP_BLEND_S = 2.0
+ACTIVITY_S = 5.0
 
 
 def saccade_profile(w: np.ndarray) -> np.ndarray:
@@ -104,17 +108,22 @@ def _loop_return(yaw, pitch, m: int) -> float:
 
 def _drift(motion: dict, count: int, rng: np.random.Generator) -> np.ndarray:
     """(count, 2) in-fixation gaze velocity (deg/frame, yaw and pitch)."""
+    spread = motion["drift_activity_log_sd"]
+    phi = np.exp(-1.0 / (ACTIVITY_S * RATE_HZ))
+    burn = int(3 * ACTIVITY_S * RATE_HZ)
+    activity = _ar1(phi, rng.standard_normal(count + burn) * spread * np.sqrt(1 - phi * phi))[burn:]
+    gain = np.exp(activity - spread * spread / 2)  # mean 1: the pooled residuals keep their scale on average
     columns = []
     for axis in ("yaw", "pitch"):
         fit = motion[f"drift_{axis}"]
         table = np.array(fit["residual_quantiles"])
         innovations = np.interp(rng.random(count), np.linspace(0.0, 1.0, len(table)), table)
-        columns.append(_ar1(fit["phi"], innovations))
+        columns.append(_ar1(fit["phi"], innovations * gain))
     return np.stack(columns, axis=1)
 
 
-def render_gaze(events: np.ndarray, motion: dict, frames: int, rng: np.random.Generator, loop: bool = False):
-    """(frames, 2) yaw, pitch (deg), landing frame of each used event, and its index in ``events``."""
+def render_gaze(events: np.ndarray, motion: dict, frames: int, rng: np.random.Generator, loop: bool = False) -> np.ndarray:
+    """(frames, 2) yaw, pitch (deg) of the gaze along (n, 3) events (duration s, x, y)."""
     yaw, pitch = device_to_angles(events[:, 1], events[:, 2])
     phase = rng.random()
     starts, durations, saccades, used = _timeline(events, yaw, pitch, frames, phase, loop)
@@ -140,23 +149,28 @@ def render_gaze(events: np.ndarray, motion: dict, frames: int, rng: np.random.Ge
         origin = base[e] + moved[np.maximum(leaving[e], 0)] - moved[np.minimum(landing[e], len(times) - 1)]
         share = saccade_profile((since[in_saccade] - durations[e]) / saccades[e])[:, None]
         gaze[in_saccade] = (1 - share) * origin + share * base[e + 1]
-    return gaze[-offset:], landing + offset, index
+    return gaze[-offset:]
 
 
-def render_pupil(levels: np.ndarray, landing: np.ndarray, motion: dict, frames: int, rng: np.random.Generator,
-                 loop: bool = False) -> np.ndarray:
-    """(frames,) pupil diameter (mm): slow level plus hippus, rate-limited (module docstring)."""
+def render_pupil(pupil: dict, motion: dict, frames: int, rng: np.random.Generator, loop: bool = False) -> np.ndarray:
+    """(frames,) pupil diameter (mm): slow level plus hippus, rate-limited (module docstring).
+    ``pupil``: gan.event_data.fit_pupil's fit with the label's ``level_mm``."""
     burn = int(5 * RATE_HZ)
+    phi = float(np.exp(-1.0 / (pupil["level_tau_s"] * RATE_HZ)))
+    slow = _ar1(phi, rng.standard_normal(frames) * pupil["level_sd_mm"] * np.sqrt(1 - phi * phi))
+    slow += rng.standard_normal() * pupil["level_sd_mm"] * phi ** np.arange(1, frames + 1)  # a stationary start
     fit = motion["pupil_ar2"]
     hippus = ar2(fit["a1"], fit["a2"], rng.standard_normal(frames + burn) * fit["sigma_mm"])
     hippus = fit["view_gain"] * running_mean(hippus)[burn:]
-    lead = -int(landing[0])  # the first landing is at or before frame 0: the lag starts from its level
-    pupil = pupil_level(levels, landing + lead, frames + lead)[lead:] + hippus
+    diameter = pupil["level_mm"] + slow + hippus
     if loop:
         blend = np.clip((np.arange(frames) - (frames - 1 - LOOP_BLEND_S * RATE_HZ)) / (LOOP_BLEND_S * RATE_HZ), 0, 1)
-        pupil = pupil + (pupil[0] - pupil[-1]) * blend * blend * (3 - 2 * blend)
-    pupil = _rate_limit(pupil, PUPIL_MAX_STEP_MM)
-    return np.clip(pupil, *PUPIL_RANGE_MM)
+        diameter = diameter + (diameter[0] - diameter[-1]) * blend * blend * (3 - 2 * blend)
+    diameter = _rate_limit(diameter, PUPIL_MAX_STEP_MM)
+    if loop:  # the last frame is the first; a backward pass keeps every step within the bound
+        diameter[-1] = diameter[0]
+        diameter = _rate_limit(diameter[::-1], PUPIL_MAX_STEP_MM)[::-1]
+    return np.clip(diameter, *PUPIL_RANGE_MM)
 
 
 def couple_blinks(flags: np.ndarray, yaw: np.ndarray, pitch: np.ndarray, probability: float,
@@ -168,14 +182,18 @@ def couple_blinks(flags: np.ndarray, yaw: np.ndarray, pitch: np.ndarray, probabi
     shift = np.degrees(np.arccos(np.clip(np.sum(directions[np.minimum(stops, len(yaw) - 1)] * directions[starts], axis=-1), -1, 1)))
     big = starts[shift > COUPLED_SHIFT_DEG]
     onsets, ends = runs(flags > 0)
-    window = COUPLE_WINDOW_S * RATE_HZ
+    window, margin = COUPLE_WINDOW_S * RATE_HZ, int(REFRACTORY_S * RATE_HZ)
     out = np.zeros_like(flags)
     for onset, end in zip(onsets, ends):
         length = end - onset
         if len(big) and rng.random() < probability:
-            nearest = big[np.argmin(np.abs(big - onset))]
-            if abs(nearest - onset) <= window:
-                onset = max(0, min(int(nearest) - 1, len(flags) - length))
+            nearest = int(big[np.argmin(np.abs(big - onset))])
+            moved = max(0, min(nearest - 1, len(flags) - length))
+            others = flags.copy()
+            others[onset:end] = 0
+            span = slice(max(0, moved - margin), moved + length + margin)
+            if abs(nearest - onset) <= window and not others[span].any() and not out[span].any():
+                onset = moved  # never onto or next to another blink: the rate stays the renewal model's
         out[onset : onset + length] = 1
     return out
 
@@ -198,15 +216,16 @@ def drop_edge_blinks(flags: np.ndarray) -> np.ndarray:
     return out
 
 
-def render(events: np.ndarray, motion: dict, flags: np.ndarray, rng: np.random.Generator, loop: bool = False) -> np.ndarray:
-    """(frames, 4) x, y (device space), pupil (mm), blink (0/1) for fixation events and renewal-model
-    blink flags (frames = len(flags)); ``loop``: the last frame equals the first (module docstring)."""
+def render(events: np.ndarray, motion: dict, pupil: dict, flags: np.ndarray, rng: np.random.Generator,
+           loop: bool = False) -> np.ndarray:
+    """(frames, 4) x, y (device space), pupil (mm), blink (0/1) for fixation events, the label's pupil
+    fit and renewal-model blink flags (frames = len(flags)); ``loop``: the last frame equals the first."""
     frames = len(flags)
-    (gaze, landing, index) = render_gaze(events, motion, frames, rng, loop)
-    pupil = render_pupil(events[index, 3], landing, motion, frames, rng, loop)
+    gaze = render_gaze(events, motion, frames, rng, loop)
+    diameter = render_pupil(pupil, motion, frames, rng, loop)
     blink = couple_blinks(flags, gaze[:, 0], gaze[:, 1], motion["blink_coupling"]["probability"], rng)
     x, y = angles_to_device(gaze[:, 0], gaze[:, 1])
-    out = np.stack([_reflect(x), _reflect(y), pupil, blink.astype(np.float64)], axis=1)
+    out = np.stack([_reflect(x), _reflect(y), diameter, blink.astype(np.float64)], axis=1)
     if loop:
         out[:, 3] = drop_edge_blinks(out[:, 3])
         out[-1] = out[0]

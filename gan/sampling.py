@@ -30,7 +30,8 @@ WEIGHTS = Path(__file__).with_name("weights")
 SHIPPED_SETS = {"events": WEIGHTS / "events", "paper": WEIGHTS / "paper"}
 SHIPPED = SHIPPED_SETS["events"]
 EVENT_MODELS = {"event-mdn": NumpyEventMDN, "event-cgan": NumpyEventGenerator}  # architecture.model -> numpy class
-MOTION_KEYS = ("drift_yaw", "drift_pitch", "pupil_ar2", "blink_coupling")
+EVENT_META = {"motion": ("drift_yaw", "drift_pitch", "drift_activity_log_sd", "pupil_ar2", "blink_coupling"),
+              "pupil": ("offset_mm", "traits", "level_sd_mm", "level_tau_s")}
 MAX_DURATION_S = 2 * 3600.0
 RATE_HZ = 60.0
 
@@ -60,9 +61,10 @@ def load_model(path: Path) -> Model:
         if architecture["model"] in EVENT_MODELS:
             normaliser, generator = None, EVENT_MODELS[architecture["model"]](tensors, architecture)
             generator.scanpaths(meta["scale"], np.zeros(1, np.int64), 1.0, np.random.default_rng(0))
-            missing = [key for key in MOTION_KEYS if key not in meta["motion"]]
-            if missing:
-                raise KeyError(f"motion.{missing[0]}")
+            for section, keys in EVENT_META.items():
+                missing = [key for key in keys if key not in meta[section]]
+                if missing:
+                    raise KeyError(f"{section}.{missing[0]}")
         else:
             normaliser = Normaliser(**meta["normaliser"])
             generator = NumpyGenerator(tensors, architecture)

@@ -7,14 +7,17 @@ cut into segments at losses too long to bridge (each segment at least ``MIN_SEGM
   between consecutive gaze rays) belongs to a saccade; a saccade runs from the frame before its
   first fast step to its landing frame; a fixation from a landing frame to the next saccade's
   first frame. Blinks are the data's own ``Blink`` runs (gan.data keeps 50-500 ms ones).
-- Fixation events, in order: duration (s, landing frame to next saccade start), landing point
-  (x, y device space, the view's gaze at the landing frame) and pupil level (mm, the view's
-  mean pupil over the fixation). ``sequences`` cuts them into training sequences.
+- Fixation events, in order: duration (s, landing frame to next saccade start) and landing
+  point (x, y device space, the view's gaze at the landing frame). ``sequences`` cuts them into
+  training sequences. The pupil is not an event property: its slow level (``slow_pupil``, the
+  view's pupil through a centred ``PUPIL_LEVEL_S`` mean) drifts over seconds regardless of
+  where the eyes land (gan.event_data fits it per personality).
 - In-fixation motion (``fit_motion``): the gaze's frame-to-frame velocity (deg/frame, yaw and
   pitch) inside fixations away from blinks, as an AR(1) process per axis with the residuals'
-  empirical quantiles (heavy tails: micro-saccades); the pupil's fluctuation around its slow
-  level (the fixations' levels through a first-order lag of ``PUPIL_LAG_S``) as an AR(2)
-  process, rendered through the view's 150 ms mean (the fitted residuals are that smooth) with
+  empirical quantiles (heavy tails: micro-saccades), and how much its scale varies between
+  5 s stretches (the log of its RMS, standard deviation over the segments' 5 s chunks: the
+  recordings alternate calm and busy stretches); the pupil's fluctuation around its slow
+  level as an AR(2) process, rendered through the view's 150 ms mean (the fitted residuals are that smooth) with
   the gain that gives it the residuals' spread; how often a blink carries a gaze shift over ``COUPLED_SHIFT_DEG`` beyond chance.
 """
 
@@ -32,7 +35,8 @@ from .view import animation_view, running_mean
 
 RATE_HZ = 60.0
 MIN_SEGMENT_S = 10.0
-PUPIL_LAG_S = 1.0
+PUPIL_LEVEL_S = 1.0
+ACTIVITY_CHUNK = 300  # frames of one stretch whose drift scale is measured
 COUPLED_SHIFT_DEG = 5.0
 QUANTILES = 201
 HIPPUS_PROBE = 100_000  # frames simulated to find the hippus gain after the view's pupil mean
@@ -49,11 +53,13 @@ class Segment:
     leaving: np.ndarray  # (n,) frame index of the next saccade's first frame
 
     def events(self) -> np.ndarray:
-        """(n, 4) fixation events: duration (s), landing x, landing y, mean pupil (mm)."""
-        pupil = np.cumsum(np.concatenate([[0.0], self.frames[:, 2]]))
-        mean_pupil = (pupil[self.leaving + 1] - pupil[self.landing]) / (self.leaving + 1 - self.landing)
+        """(n, 3) fixation events: duration (s), landing x, landing y (device space)."""
         x, y = self.frames[self.landing, 0], self.frames[self.landing, 1]
-        return np.stack([(self.leaving - self.landing) / RATE_HZ, x, y, mean_pupil], axis=1)
+        return np.stack([(self.leaving - self.landing) / RATE_HZ, x, y], axis=1)
+
+    def slow_pupil(self) -> np.ndarray:
+        """(T,) the pupil's slow level (mm): the view's pupil through a centred ``PUPIL_LEVEL_S`` mean."""
+        return running_mean(self.frames[:, 2], int(PUPIL_LEVEL_S * RATE_HZ) | 1)
 
 
 def fixation_spans(frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -77,7 +83,7 @@ def segments(recordings) -> list[Segment]:
 
 
 def sequences(parts: list[Segment], length: int, stride: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(N, length, 4) runs of consecutive fixation events, (N, 5) bins and (N,) participants."""
+    """(N, length, 3) runs of consecutive fixation events, (N, 5) bins and (N,) participants."""
     found, bins, owners = [], [], []
     for segment in parts:
         events = segment.events()
@@ -100,19 +106,6 @@ def _ar1(series: list[np.ndarray]) -> tuple[float, np.ndarray]:
     return phi, current - phi * previous
 
 
-def pupil_level(levels: np.ndarray, landing: np.ndarray, frames: int) -> np.ndarray:
-    """(frames,) slow pupil level: each fixation's level from its landing frame, through a first-order lag."""
-    held = np.full(frames, levels[0])
-    index = np.searchsorted(landing, np.arange(frames), side="right") - 1
-    held[index >= 0] = levels[index[index >= 0]]
-    alpha = 1.0 - np.exp(-1.0 / (PUPIL_LAG_S * RATE_HZ))
-    out, value = np.empty(frames), float(held[0])
-    for k, target in enumerate(held.tolist()):
-        value += alpha * (target - value)
-        out[k] = value
-    return out
-
-
 def ar2(a1: float, a2: float, innovations: np.ndarray) -> np.ndarray:
     """The AR(2) series x_k = a1 x_{k-1} + a2 x_{k-2} + e_k, from rest."""
     out, last, before = np.empty(len(innovations)), 0.0, 0.0
@@ -125,19 +118,25 @@ def ar2(a1: float, a2: float, innovations: np.ndarray) -> np.ndarray:
 def fit_motion(parts: list[Segment]) -> dict:
     """The renderer's in-event motion fitted to the segments (module docstring); JSON-ready."""
     drift = {"yaw": [], "pitch": []}
-    residuals, shifts, chance = [], [], []
+    residuals, shifts, chance, activity = [], [], [], []
     for segment in parts:
         frames = segment.frames
         yaw, pitch = device_to_angles(frames[:, 0], frames[:, 1])
         blink = frames[:, 3] > 0.5
         near = blink | np.roll(blink, 1) | np.roll(blink, -1)
+        speed2 = np.zeros(len(frames))
+        counted = np.zeros(len(frames), bool)
         for first, stop in zip(segment.landing, segment.leaving):
             if stop - first >= 3 and not near[first : stop + 1].any():
                 drift["yaw"].append(np.diff(yaw[first : stop + 1]))
                 drift["pitch"].append(np.diff(pitch[first : stop + 1]))
-        levels = segment.events()[:, 3]
-        if len(levels):
-            residuals.append(frames[:, 2] - pupil_level(levels, segment.landing, len(frames)))
+                speed2[first:stop] = drift["yaw"][-1] ** 2 + drift["pitch"][-1] ** 2
+                counted[first:stop] = True
+        for start in range(0, len(frames) - ACTIVITY_CHUNK + 1, ACTIVITY_CHUNK):
+            chunk = slice(start, start + ACTIVITY_CHUNK)
+            if counted[chunk].sum() > ACTIVITY_CHUNK // 4 and speed2[chunk][counted[chunk]].mean() > 0:
+                activity.append(0.5 * np.log(speed2[chunk][counted[chunk]].mean()))
+        residuals.append(frames[:, 2] - segment.slow_pupil())
         starts, stops = runs(blink)
         inside = (starts > 0) & (stops < len(frames))
         before, after = starts[inside] - 1, stops[inside]
@@ -150,6 +149,7 @@ def fit_motion(parts: list[Segment]) -> dict:
     for axis, series in drift.items():
         phi, residual = _ar1(series)
         motion[f"drift_{axis}"] = {"phi": round(phi, 6), "residual_quantiles": _quantiles(residual)}
+    motion["drift_activity_log_sd"] = round(float(np.std(activity)) if len(activity) > 1 else 0.0, 6)
     design = np.concatenate([np.stack([r[1:-1], r[:-2]], axis=1) for r in residuals])
     target = np.concatenate([r[2:] for r in residuals])
     coefficients = np.linalg.lstsq(design, target, rcond=None)[0]

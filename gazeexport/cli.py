@@ -236,12 +236,16 @@ def evaluate(data, model_path, output, windows, seed, epochs, folds, force) -> N
     """The paper's evaluation (classifier, inception scores, figures) under its protocol and a participant-disjoint one."""
     try:
         from gan.evaluation import EvalConfig, evaluate as run_evaluation, load_models
-        from gan.sampling import SHIPPED_SETS
+        from gan.sampling import SHIPPED_SETS, load_model
     except ImportError as error:
         raise InputError(f"evaluation needs torch, tqdm and matplotlib (pip install 'gazeexport[train,eval]'): {error}") from None
     check_folder_writable(output, force)
-    models = load_models(SHIPPED_SETS.get(model_path or "paper", Path(model_path or ".")))
-    files = run_evaluation(data, models, EvalConfig(windows=windows, seed=seed, epochs=epochs, folds=folds), log=click.echo)
+    path = SHIPPED_SETS.get(model_path or "paper", Path(model_path or "."))
+    models = load_models(path)
+    others = {f"{name} (shipped)": load_model(folder / "joint") for name, folder in SHIPPED_SETS.items()
+              if folder.resolve() != path.resolve()}  # the realism section compares them too
+    config = EvalConfig(windows=windows, seed=seed, epochs=epochs, folds=folds)
+    files = run_evaluation(data, models, config, log=click.echo, others=others)
     for path in write_folder(output, files, force):
         click.echo(f"wrote {path}")
 

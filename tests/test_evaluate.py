@@ -196,7 +196,12 @@ def test_evaluate_end_to_end(extras, hoppe, tmp_path, capsys):
     movement = metrics["mean_curve_movement"]
     assert set(movement) == {"real", "trait model", "joint model", "joint model (data codes)", "baseline"}
     assert all(len(v) == 3 and min(v) >= 0 for v in movement.values())
+    realism = metrics["realism"]
+    assert list(realism["realism"]) == ["real", "evaluated (durupinar-cgan-1d)", "events (shipped)", "baseline"]
+    assert all(0.0 <= accuracy <= 1.0 for accuracy in realism["two_sample"].values())
+    assert set(realism["closer_than_baseline"]) == {"evaluated (durupinar-cgan-1d)", "events (shipped)"}
     report = (out / "report.md").read_text()
+    assert "## Realism in the animation view (gan.realism)" in report and "| events (shipped) |" in report
     assert "## Shared trajectory (mean-curve movement)" in report
     assert "## Protocol: participant-disjoint" in report and "| paper: real test IS | 2.87 | 2.63 | 2.88 | 2.78 | 2.89 | 15.62 |" in report
     assert f"wrote {out / 'report.md'}" in stdout

@@ -8,19 +8,20 @@ from conftest import make_hoppe
 
 from gan import render
 from gan.event_gan import EventGenerator
-from gan.event_mdn import EventMDN
+from gan.event_mdn import COMPONENTS, ORDER, EventMDN
 from gan.event_sampling import NumpyEventGenerator, NumpyEventMDN, track
 from gan.sampling import Model
-from gan.scanpath import Segment, fixation_spans, pupil_level
+from gan.scanpath import Segment, fixation_spans
 from gazeexport.gaze import angles_to_device, device_to_angles
 
-SCALE = {"log_duration_mean": -1.8, "log_duration_std": 1.0, "pupil_mean_mm": 3.0, "pupil_std_mm": 0.6}
+SCALE = {"log_duration_mean": -1.8, "log_duration_std": 1.0}
+PUPIL = {"offset_mm": [3.0] + [0.1] * 15, "traits": 5, "level_sd_mm": 0.4, "level_tau_s": 8.0}
 BLINKS = {"interval_shape": 2.0, "durations_frames": [0, 0, 0, 4, 6, 4, 2], "log_rate": [np.log(25.0)] + [0.0] * 15}
 
 
 def motion(drift: float = 0.02, coupling: float = 0.5) -> dict:
     quantiles = np.linspace(-drift, drift, 201).tolist()
-    return {"drift_yaw": {"phi": 0.5, "residual_quantiles": quantiles},
+    return {"drift_yaw": {"phi": 0.5, "residual_quantiles": quantiles}, "drift_activity_log_sd": 0.3,
             "drift_pitch": {"phi": 0.5, "residual_quantiles": quantiles},
             "pupil_ar2": {"a1": 1.88, "a2": -0.9, "sigma_mm": 0.014, "view_gain": 1.0},
             "blink_coupling": {"probability": coupling}}
@@ -30,8 +31,8 @@ def tiny_mdn(seed: int = 0) -> Model:
     torch.manual_seed(seed)
     network = EventMDN("joint")
     tensors = {k: v.detach().numpy() for k, v in network.state_dict().items()}
-    architecture = {"model": "event-mdn", "condition": "joint", "components": 10, "order": 2, "classes": 243}
-    meta = {"architecture": architecture, "scale": SCALE, "motion": motion(), "blinks": BLINKS}
+    architecture = {"model": "event-mdn", "condition": "joint", "components": COMPONENTS, "order": ORDER, "classes": 243}
+    meta = {"architecture": architecture, "scale": SCALE, "motion": motion(), "pupil": PUPIL, "blinks": BLINKS}
     return Model("joint", NumpyEventMDN(tensors, architecture), None, meta)
 
 
@@ -50,18 +51,18 @@ def test_fixation_events_from_known_saccades():
     landing, leaving = fixation_spans(frames)
     assert landing.tolist() == [102] and leaving.tolist() == [199]  # landing frame to the next saccade's first frame
     events = Segment(1, (0,) * 5, frames, landing, leaving).events()
-    np.testing.assert_allclose(events, [[97 / 60, 0.6, 0.5, 3.0]])
+    np.testing.assert_allclose(events, [[97 / 60, 0.6, 0.5]])
 
 
 def test_numpy_event_models_equal_torch():
     torch.manual_seed(1)
     mdn, gan = EventMDN("joint"), EventGenerator("O")
-    context, labels = torch.randn(7, 2, 4), torch.arange(7) * 30
+    context, labels = torch.randn(7, ORDER, 3), torch.arange(7) * 30
     logits, means, log_std = mdn(context, labels)
-    ours = NumpyEventMDN({k: v.numpy() for k, v in mdn.state_dict().items()}, {"order": 2, "components": 10, "condition": "joint"})
+    ours = NumpyEventMDN({k: v.numpy() for k, v in mdn.state_dict().items()}, {"order": ORDER, "components": COMPONENTS, "condition": "joint"})
     for a, b in zip(ours.mixture(context.numpy().astype(np.float64), labels.numpy()), (logits, means, log_std)):
         np.testing.assert_allclose(a, b.detach().numpy(), atol=1e-5)
-    noise, trait_labels, last = torch.randn(7, 32), torch.arange(7) % 3, torch.randn(7, 4)
+    noise, trait_labels, last = torch.randn(7, 32), torch.arange(7) % 3, torch.randn(7, 3)
     numpy_gan = NumpyEventGenerator({k: v.numpy() for k, v in gan.state_dict().items()}, {"latent": 32, "length": 16, "condition": "O"})
     np.testing.assert_allclose(numpy_gan(noise.numpy(), trait_labels.numpy(), last.numpy()),
                                gan(noise, trait_labels, last).detach().numpy(), atol=1e-5)
@@ -76,8 +77,8 @@ def test_saccades_follow_the_main_sequence_with_an_early_peak():
     for amplitude in amplitudes:  # one saccade from the centre, no drift
         yaw = np.array([0.0, amplitude])
         x, y = angles_to_device(yaw, np.zeros(2))
-        events = np.stack([[1.0, 2.0], x, y, [3.0, 3.0]], axis=1)
-        gaze, _, _ = render.render_gaze(events, motion(drift=0.0), 180, np.random.default_rng(0))
+        events = np.stack([[1.0, 2.0], x, y], axis=1)
+        gaze = render.render_gaze(events, motion(drift=0.0), 180, np.random.default_rng(0))
         moving = np.flatnonzero((np.abs(gaze[:, 0]) > 1e-9) & (np.abs(gaze[:, 0] - amplitude) > 1e-9))
         expected = (render.MS_SLOPE_S_PER_DEG * amplitude + render.MS_INTERCEPT_S) * 60
         assert len(moving) == pytest.approx(expected, abs=1.0) and np.all(np.diff(moving) == 1)
@@ -105,10 +106,20 @@ def test_blinks_move_onto_large_saccades():
     np.testing.assert_array_equal(kept, flags)
 
 
-def test_pupil_level_lags_the_fixations():
-    level = pupil_level(np.array([3.0, 5.0]), np.array([0, 60]), 240)
-    assert level[59] == 3.0 and 3.0 < level[61] < level[120] < 5.0
-    assert level[60 + 60] == pytest.approx(3.0 + 2.0 * (1 - np.exp(-1.0)), abs=0.05)  # one time constant
+def test_pupil_level_follows_the_bins_and_drifts_slowly():
+    from gan.event_data import fit_pupil
+    from gan.event_sampling import pupil_offset
+
+    rng = np.random.default_rng(0)
+    parts = []
+    for number, b in enumerate([0, 1, 2] * 4):  # a trait model's bins: levels 2.5, 3.0, 3.5 mm
+        walk = np.cumsum(rng.normal(0, 0.01, 3000))  # a slow drift around the bin's level
+        frames = np.zeros((3000, 4))
+        frames[:, 2] = 2.5 + 0.5 * b + walk - walk.mean()
+        parts.append(Segment(number, (b, 0, 0, 0, 0), frames, np.zeros(0, int), np.zeros(0, int)))
+    fit = fit_pupil(parts, "O")
+    np.testing.assert_allclose([pupil_offset(fit, b) for b in range(3)], [2.5, 3.0, 3.5], atol=0.05)
+    assert fit["level_tau_s"] > 2.0 and 0 < fit["level_sd_mm"] < 0.5
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
@@ -137,4 +148,5 @@ def test_training_an_event_model_is_deterministic_and_samples(tmp_path, capsys, 
     assert status == 0 and (tmp_path / "t.csv").exists()
     from gan.sampling import load_model
     motion = load_model(tmp_path / "a" / "joint").meta["motion"]
-    assert 0 < motion["pupil_ar2"]["view_gain"] and -1 < motion["drift_yaw"]["phi"] < 1
+    assert motion["pupil_ar2"]["view_gain"] == 0.0  # the made-up pupils are constant: no hippus to learn
+    assert -1 < motion["drift_yaw"]["phi"] < 1
