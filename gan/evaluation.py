@@ -27,7 +27,9 @@ thread count give the same numbers):
    and within one joint code; and the shared trajectory: how far the mean curve of a bin's
    windows moves over time (gan.metrics.mean_curve_movement).
 6. Realism in the animation view (gan.realism_report): the evaluated joint model with data codes,
-   ``others`` (e.g. the other shipped set) and the baseline against the real windows.
+   ``others`` (e.g. the other shipped set) and the baseline against the real windows; and a
+   figure of ``TRACE_S`` traces (x, y, pupil, blinks shaded) of a recording and of each joint
+   model for its code.
 7. Per trait and bin, the distributions of saccade amplitude, fixation duration, blink duration
    and inter-blink interval (gan.events), on the raw windows and after the animation's filter,
    as Wasserstein-1 distances (gan.metrics) from the real windows of that bin: for the trait
@@ -54,10 +56,11 @@ from gazeexport.errors import InputError
 from . import baseline, figures, realism_report
 from .classifier import HEADS, participant_folds, random_split, targets, train_classifier
 from .data import labels_for, load_recordings, make_windows
-from .events import MEASURES, detect
-from .labels import BIN_LETTERS, TRAITS
+from .events import MEASURES, RATE_HZ, detect
+from .labels import BIN_LETTERS, TRAITS, class_bins, code, joint_class
 from .metrics import accuracy, inception_score, mean_curve_movement, wasserstein_1
-from .sampling import Model, sample_windows
+from .sampling import Model, sample, sample_windows
+from .view import animation_view
 from .stats import blinks_per_minute
 
 PAPER = {  # the seed paper's Table 1
@@ -68,7 +71,8 @@ IS_TOLERANCE = 0.15  # target: synthetic IS within this share of the real test I
 BLINK_TOLERANCE = 0.25  # target: synthetic blink rate within this share of the real one, per bin
 VIEWS = {"raw": False, "filtered": True}  # event detection on the windows as they are / after gazeexport's filter
 PROTOCOLS = ("paper", "participant-disjoint")
-FIGURES = ("eval_gaze.png", "eval_pupil.png", "eval_blinks.png", "eval_events.png")
+FIGURES = ("eval_gaze.png", "eval_pupil.png", "eval_blinks.png", "eval_events.png", "eval_traces.png")
+TRACE_S = 10.0
 JOINT_SETS = {"joint": "joint model", "joint-data": "joint model (data codes)"}  # set name -> label
 GAN_LABELS = ("trait model", *JOINT_SETS.values())
 
@@ -146,6 +150,7 @@ def evaluate(data: Path, models: dict[str, Model], config: EvalConfig, progress:
     metrics["realism"] = _realism(real, bins, owners, sets, models, others or {}, config)
     metrics["targets"] = _targets(metrics)
     files = _figures(real, bins, sets, events, metrics, config)
+    files["eval_traces.png"] = figures.traces(_traces(recordings, models, others or {}, config))
     metrics["wall_time_s"] = round(time.perf_counter() - started, 1)  # from reading the data to the last figure
     files["report.md"] = report(metrics).encode()
     files["metrics.json"] = (json.dumps(_clean(metrics), indent=1, allow_nan=False) + "\n").encode()
@@ -184,6 +189,28 @@ def _realism(real, bins, owners, sets, models, others: dict[str, Model], config:
         sources[name] = (sample_windows(model, labels_for(drawn, "joint"), rng), drawn)
     sources["baseline"] = (sets["baseline"][0], bins[rng.integers(len(bins), size=len(sets["baseline"][0]))])
     return realism_report.compare(real, bins, owners, sources, config.seed)
+
+
+def _traces(recordings, models: dict[str, Model], others: dict[str, Model], config: EvalConfig) -> dict[str, np.ndarray]:
+    """``TRACE_S`` of a recording (the first stretch without a long loss, from the first recording that has
+    one) and of each joint model (the recording's code, the config's seed), all in the animation view."""
+    frames = int(TRACE_S * RATE_HZ)
+    result = {}
+    for recording in recordings:
+        clear = np.flatnonzero(np.convolve(~recording.excluded, np.ones(frames), "valid") == frames)
+        if len(clear):
+            start = clear[len(clear) // 2]
+            result[f"participant {recording.participant} ({code(recording.bins)})"] = recording.features[start : start + frames]
+            label = joint_class(recording.bins)
+            break
+    else:
+        label = 0
+    joint = {"evaluated": models["joint"]} if "joint" in models else {}
+    for name, model in (joint | others).items():
+        arrays = sample(model, label, (frames - 1) / RATE_HZ, config.seed)
+        result[f"{name} ({code(class_bins(label))})"] = np.stack(
+            [arrays["x"], arrays["y"], arrays["pupil_mm"], arrays["blink"]], axis=1)
+    return {name: animation_view(track) for name, track in result.items()}
 
 
 def _mode(labels: np.ndarray) -> int:

@@ -8,7 +8,8 @@ y as 2v - 1. ``fit_pupil`` fits the slow pupil level (gan.scanpath.Segment.slow_
 ``PUPIL_STEP`` frames) as the label's mean (a least-squares intercept plus one term per trait and
 bin, ridge ``RIDGE``: the same additive form as the label embedding, so every code has a level)
 plus a stationary AR(1) deviation: its spread, and its time constant from the correlation of
-deviations ``PUPIL_LAG_STEPS`` x ``PUPIL_STEP`` frames (2 s) apart. A per-event pupil drawn by an
+deviations ``PUPIL_LAG_STEPS`` x ``PUPIL_STEP`` frames (2 s) apart; and the levels' range, which
+rendered pupils stay within. A per-event pupil drawn by an
 autoregressive event model drifted away from its code's level (by 0.6-0.9 mm in most codes:
 near-unit autocorrelation amplifies a tiny bias), so the pupil is its own process.
 """
@@ -20,9 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
+from gazeexport.errors import InputError
+
 from . import blinks, scanpath
-from .event_sampling import bin_design
 from .data import DataSummary, Recording, labels_for, load_recordings, make_windows
+from .event_sampling import bin_design
 from .labels import JOINT_CLASSES, TRAITS
 from .stats import per_bin_stats
 from .train import class_windows, git_revision
@@ -75,6 +78,7 @@ def fit_pupil(parts: list[scanpath.Segment], condition: str) -> dict:
     correlation = float(np.clip(np.corrcoef(pairs.T)[0, 1], 0.05, 0.999))
     lag_s = PUPIL_LAG_STEPS * PUPIL_STEP / scanpath.RATE_HZ
     return {"offset_mm": [round(float(v), 6) for v in offset], "traits": traits,
+            "range_mm": [round(float(level.min()), 4), round(float(level.max()), 4)],
             "level_sd_mm": round(float(deviation.std()), 6), "level_tau_s": round(-lag_s / np.log(correlation), 4)}
 
 
@@ -102,6 +106,18 @@ def prepare(data: Path, length: int, stride: int, log=print) -> Prepared:
     windows, window_bins, _ = make_windows(recordings)
     summary.windows = len(windows)
     return Prepared(recordings, summary, parts, sequences, bins, windows, window_bins)
+
+
+def training_set(data: Path, condition: str, steps: int, length: int, stride: int, log=print):
+    """Checks a training request and reads its data: (Prepared, EventScale, (N, length, 3) encoded
+    events, (N,) class labels) for runs of ``length`` events every ``stride``."""
+    if condition not in ("joint", *TRAITS):
+        raise InputError(f"condition must be joint or one of {', '.join(TRAITS)}, not {condition!r}")
+    if steps < 1:
+        raise InputError(f"steps must be at least 1, not {steps}")
+    prepared = prepare(data, length, stride, log)
+    scale = EventScale.fit(prepared.sequences)
+    return prepared, scale, scale.encode(prepared.sequences), prepared.labels(condition)
 
 
 def checkpoint_meta(prepared: Prepared, architecture: dict, scale: EventScale, condition: str, config: dict) -> dict:

@@ -25,11 +25,8 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from gazeexport.errors import InputError
-
 from .checkpoint import save_checkpoint
-from .event_data import EventScale, checkpoint_meta, prepare
-from .labels import TRAITS
+from .event_data import checkpoint_meta, training_set
 from .models import LabelEmbedding
 
 LATENT = 32
@@ -82,17 +79,11 @@ class EventTrainConfig:
 
 def train_events(data: Path, config: EventTrainConfig, out: Path, progress: bool = True, log=print) -> Path:
     """Train one event model; writes out/CONDITION.safetensors + .json and returns the stem."""
-    if config.condition not in ("joint", *TRAITS):
-        raise InputError(f"condition must be joint or one of {', '.join(TRAITS)}, not {config.condition!r}")
-    if config.steps < 1:
-        raise InputError(f"steps must be at least 1, not {config.steps}")
+    prepared, scale, encoded, labels = training_set(data, config.condition, config.steps, LENGTH + 1, config.stride, log)
+    encoded, labels = torch.from_numpy(encoded), torch.from_numpy(labels)
     torch.manual_seed(config.seed)
     torch.use_deterministic_algorithms(True)
     rng = np.random.default_rng(config.seed)
-    prepared = prepare(data, LENGTH + 1, config.stride, log)
-    scale = EventScale.fit(prepared.sequences)
-    encoded = torch.from_numpy(scale.encode(prepared.sequences))
-    labels = torch.from_numpy(prepared.labels(config.condition))
     log(f"{len(encoded)} sequences of {LENGTH} fixation events (+1 context) from {len(prepared.segments)} segments")
     generator, discriminator = EventGenerator(config.condition), EventDiscriminator(config.condition)
     adam = dict(lr=config.learning_rate, betas=(0.5, 0.9))

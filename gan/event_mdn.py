@@ -19,11 +19,8 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from gazeexport.errors import InputError
-
 from .checkpoint import save_checkpoint
-from .event_data import EventScale, checkpoint_meta, prepare
-from .labels import TRAITS
+from .event_data import checkpoint_meta, training_set
 from .models import LabelEmbedding
 
 HIDDEN = 256
@@ -70,17 +67,11 @@ class MDNTrainConfig:
 
 def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = True, log=print) -> Path:
     """Train one event MDN; writes out/CONDITION.safetensors + .json and returns the stem."""
-    if config.condition not in ("joint", *TRAITS):
-        raise InputError(f"condition must be joint or one of {', '.join(TRAITS)}, not {config.condition!r}")
-    if config.steps < 1:
-        raise InputError(f"steps must be at least 1, not {config.steps}")
+    prepared, scale, encoded, labels = training_set(data, config.condition, config.steps, ORDER + 1, 1, log)
+    encoded, labels = torch.from_numpy(encoded), torch.from_numpy(labels)
     torch.manual_seed(config.seed)
     torch.use_deterministic_algorithms(True)
     rng = np.random.default_rng(config.seed)
-    prepared = prepare(data, ORDER + 1, 1, log)
-    scale = EventScale.fit(prepared.sequences)
-    encoded = torch.from_numpy(scale.encode(prepared.sequences))
-    labels = torch.from_numpy(prepared.labels(config.condition))
     log(f"{len(encoded)} events with {ORDER} events of context from {len(prepared.segments)} segments")
     model = EventMDN(config.condition)
     optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate)

@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from gazeexport.track import PUPIL_RANGE_MM
-
 from . import blinks, render
 from .scanpath import RATE_HZ
 

@@ -111,3 +111,25 @@ def event_histograms(samples: dict, units: dict) -> bytes:
             axis.legend(fontsize=6)
     figure.tight_layout()
     return _png(figure)
+
+
+def traces(tracks: dict[str, np.ndarray]) -> bytes:
+    """Per source (rows), a stretch of (T, 4) frames over time: x and y (left), pupil (right), blinks shaded."""
+    figure, axes = plt.subplots(len(tracks), 2, figsize=(12, 1.9 * len(tracks)), sharex=True, squeeze=False)
+    for row, (name, frames) in enumerate(tracks.items()):
+        seconds = np.arange(len(frames)) / RATE_HZ
+        gaze, pupil = axes[row]
+        gaze.plot(seconds, frames[:, 0], color="tab:blue", lw=0.9, label="x")
+        gaze.plot(seconds, frames[:, 1], color="tab:orange", lw=0.9, label="y")
+        gaze.set_ylim(0, 1)
+        gaze.set_ylabel(name, fontsize=8)
+        pupil.plot(seconds, frames[:, 2], color="black", lw=0.9)
+        pupil.set_ylabel("pupil (mm)", fontsize=8)
+        for axis in (gaze, pupil):
+            closed = frames[:, 3] > 0.5
+            axis.fill_between(seconds, 0, 1, where=closed, transform=axis.get_xaxis_transform(), color="0.8", lw=0)
+    axes[0, 0].legend(loc="upper right", fontsize=7)
+    axes[-1, 0].set_xlabel("time (s)")
+    axes[-1, 1].set_xlabel("time (s)")
+    figure.tight_layout()
+    return _png(figure)

@@ -17,9 +17,10 @@ next landing point; s_{i+1} = s_i + d_i + D_i.
   ``ACTIVITY_S``) of the fitted spread, so calm and busy stretches alternate as in the
   recordings; its integral since the landing frame moves the gaze.
 - Pupil (mm): the label's slow level (gan.event_data.fit_pupil) plus its stationary AR(1)
-  deviation (the fitted spread and time constant), plus the fitted AR(2) fluctuation (hippus, smoothed and scaled as
-  gan.scanpath fitted it), then no per-frame
-  change over ``PUPIL_MAX_STEP_MM`` (about 5 mm/s, the light reflex's fastest constriction).
+  deviation (the fitted spread and time constant), plus the fitted AR(2) fluctuation (hippus,
+  smoothed and scaled as gan.scanpath fitted it), then no per-frame change over
+  ``PUPIL_MAX_STEP_MM`` (about 5 mm/s, the light reflex's fastest constriction), within the
+  recordings' range of slow levels.
 - Blinks: the renewal model's flags (gan.blinks), each moved onto a saccade of over
   ``gan.scanpath.COUPLED_SHIFT_DEG`` starting within ``COUPLE_WINDOW_S`` with the fitted
   coupling probability (blinks accompany large gaze shifts).
@@ -37,7 +38,6 @@ import numpy as np
 from gazeexport.blink import CLOSE_S, LEAD_S, OPEN_S
 from gazeexport.gaze import angles_to_device, angles_to_directions, device_to_angles
 from gazeexport.runs import runs
-from gazeexport.track import PUPIL_RANGE_MM
 
 from .blinks import REFRACTORY_S
 from .scanpath import COUPLED_SHIFT_DEG, RATE_HZ, ar2
@@ -170,7 +170,7 @@ def render_pupil(pupil: dict, motion: dict, frames: int, rng: np.random.Generato
     if loop:  # the last frame is the first; a backward pass keeps every step within the bound
         diameter[-1] = diameter[0]
         diameter = _rate_limit(diameter[::-1], PUPIL_MAX_STEP_MM)[::-1]
-    return np.clip(diameter, *PUPIL_RANGE_MM)
+    return np.clip(diameter, *pupil["range_mm"])
 
 
 def couple_blinks(flags: np.ndarray, yaw: np.ndarray, pitch: np.ndarray, probability: float,

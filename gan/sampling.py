@@ -31,7 +31,7 @@ SHIPPED_SETS = {"events": WEIGHTS / "events", "paper": WEIGHTS / "paper"}
 SHIPPED = SHIPPED_SETS["events"]
 EVENT_MODELS = {"event-mdn": NumpyEventMDN, "event-cgan": NumpyEventGenerator}  # architecture.model -> numpy class
 EVENT_META = {"motion": ("drift_yaw", "drift_pitch", "drift_activity_log_sd", "pupil_ar2", "blink_coupling"),
-              "pupil": ("offset_mm", "traits", "level_sd_mm", "level_tau_s")}
+              "pupil": ("offset_mm", "traits", "range_mm", "level_sd_mm", "level_tau_s")}
 MAX_DURATION_S = 2 * 3600.0
 RATE_HZ = 60.0
 

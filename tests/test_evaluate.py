@@ -183,7 +183,7 @@ def test_evaluate_end_to_end(extras, hoppe, tmp_path, capsys):
     out = tmp_path / "report"
     status, stdout, _ = run(capsys, "evaluate", "--data", hoppe, "-o", out, "--windows", "12", "--epochs", "1", "--folds", "2")
     assert status == 0, stdout
-    assert {p.name for p in out.iterdir()} == {"report.md", "metrics.json", "eval_gaze.png", "eval_pupil.png", "eval_blinks.png", "eval_events.png"}
+    assert {p.name for p in out.iterdir()} == {"report.md", "metrics.json", "eval_gaze.png", "eval_pupil.png", "eval_blinks.png", "eval_events.png", "eval_traces.png"}
     assert all((out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for name in ("eval_gaze.png", "eval_events.png"))
     metrics = json.loads((out / "metrics.json").read_text())
     disjoint = metrics["protocols"]["participant-disjoint"]

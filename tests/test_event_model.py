@@ -15,7 +15,7 @@ from gan.scanpath import Segment, fixation_spans
 from gazeexport.gaze import angles_to_device, device_to_angles
 
 SCALE = {"log_duration_mean": -1.8, "log_duration_std": 1.0}
-PUPIL = {"offset_mm": [3.0] + [0.1] * 15, "traits": 5, "level_sd_mm": 0.4, "level_tau_s": 8.0}
+PUPIL = {"offset_mm": [3.0] + [0.1] * 15, "traits": 5, "range_mm": [1.6, 8.2], "level_sd_mm": 0.4, "level_tau_s": 8.0}
 BLINKS = {"interval_shape": 2.0, "durations_frames": [0, 0, 0, 4, 6, 4, 2], "log_rate": [np.log(25.0)] + [0.0] * 15}
 
 
