@@ -17,9 +17,10 @@ next landing point; s_{i+1} = s_i + d_i + D_i.
   ``ACTIVITY_S``) of the fitted spread, so calm and busy stretches alternate as in the
   recordings; its integral since the landing frame moves the gaze.
 - Pupil (mm): the label's slow level (gan.event_data.fit_pupil) plus its stationary AR(1)
-  deviation (the fitted spread and time constant), plus the fitted AR(2) fluctuation (hippus,
-  smoothed and scaled as gan.scanpath fitted it), then no per-frame change over
-  ``PUPIL_MAX_STEP_MM`` (about 5 mm/s, the light reflex's fastest constriction), within the
+  deviation (the fitted spread and time constant) through the same 1 s mean the fit saw, plus
+  the hippus (Gaussian noise with the recordings' amplitude spectrum, its scale varying with a
+  ``HIPPUS_SCALE_S`` time constant as gan.scanpath.hippus_fit fitted it), then no per-frame
+  change over ``PUPIL_MAX_STEP_MM`` (about 5 mm/s, the light reflex's fastest constriction), within the
   recordings' range of slow levels.
 - Blinks: the renewal model's flags (gan.blinks), each moved onto a saccade of over
   ``gan.scanpath.COUPLED_SHIFT_DEG`` starting within ``COUPLE_WINDOW_S`` with the fitted
@@ -40,7 +41,7 @@ from gazeexport.gaze import angles_to_device, angles_to_directions, device_to_an
 from gazeexport.runs import runs
 
 from .blinks import REFRACTORY_S
-from .scanpath import COUPLED_SHIFT_DEG, RATE_HZ, ar2
+from .scanpath import COUPLED_SHIFT_DEG, PUPIL_LEVEL_S, RATE_HZ
 from .view import running_mean
 
 MS_SLOPE_S_PER_DEG = 0.0025
@@ -49,6 +50,8 @@ PUPIL_MAX_STEP_MM = 0.1
 COUPLE_WINDOW_S = 0.5
 LOOP_BLEND_S = 2.0
 ACTIVITY_S = 5.0
+HIPPUS_SCALE_S = 2.0  # time constant of the hippus's scale (calm and lively stretches)
+LEVEL_MEAN_FRAMES = int(PUPIL_LEVEL_S * RATE_HZ) | 1  # 61: the slow level's running mean, as fitted
 
 
 def saccade_profile(w: np.ndarray) -> np.ndarray:
@@ -69,6 +72,13 @@ def _ar1(phi: float, innovations: np.ndarray) -> np.ndarray:
         value = phi * value + e
         out[k] = value
     return out
+
+
+def slow_noise(time_constant_s: float, spread: float, count: int, rng: np.random.Generator) -> np.ndarray:
+    """(count,) a stationary AR(1) process at 60 Hz with that time constant (s) and standard deviation."""
+    phi = float(np.exp(-1.0 / (time_constant_s * RATE_HZ)))
+    series = _ar1(phi, rng.standard_normal(count) * spread * np.sqrt(1 - phi * phi))
+    return series + rng.standard_normal() * spread * phi ** np.arange(1, count + 1)  # started from its stationary law
 
 
 def _rate_limit(values: np.ndarray, step: float) -> np.ndarray:
@@ -109,10 +119,7 @@ def _loop_return(yaw, pitch, m: int) -> float:
 def _drift(motion: dict, count: int, rng: np.random.Generator) -> np.ndarray:
     """(count, 2) in-fixation gaze velocity (deg/frame, yaw and pitch)."""
     spread = motion["drift_activity_log_sd"]
-    phi = np.exp(-1.0 / (ACTIVITY_S * RATE_HZ))
-    burn = int(3 * ACTIVITY_S * RATE_HZ)
-    activity = _ar1(phi, rng.standard_normal(count + burn) * spread * np.sqrt(1 - phi * phi))[burn:]
-    gain = np.exp(activity - spread * spread / 2)  # mean 1: the pooled residuals keep their scale on average
+    gain = np.exp(slow_noise(ACTIVITY_S, spread, count, rng) - spread * spread / 2)  # mean 1: the pooled residuals keep their scale on average
     columns = []
     for axis in ("yaw", "pitch"):
         fit = motion[f"drift_{axis}"]
@@ -152,16 +159,28 @@ def render_gaze(events: np.ndarray, motion: dict, frames: int, rng: np.random.Ge
     return gaze[-offset:]
 
 
+def spectral_noise(amplitude: np.ndarray, std: float, frames: int, rng: np.random.Generator) -> np.ndarray:
+    """(frames,) stationary Gaussian noise with the amplitude spectrum ``amplitude`` (over frequencies
+    0 .. 30 Hz, any scale) and standard deviation ``std``: white noise shaped in the frequency domain.
+    The result is periodic over the clip, so a looping clip's hippus wraps without a seam."""
+    length = max(frames, 2)
+    spectrum = np.fft.rfft(rng.standard_normal(length))
+    gain = np.interp(np.fft.rfftfreq(length), np.linspace(0.0, 0.5, len(amplitude)), amplitude)
+    gain[0] = 0.0  # no offset: the slow level carries the mean
+    power = (gain[0] ** 2 + 2 * np.sum(gain[1:] ** 2) - (gain[-1] ** 2 if length % 2 == 0 else 0)) / length
+    shaped = np.fft.irfft(spectrum * gain, length)
+    return (shaped * std / np.sqrt(power) if power > 0 else np.zeros(length))[:frames]
+
+
 def render_pupil(pupil: dict, motion: dict, frames: int, rng: np.random.Generator, loop: bool = False) -> np.ndarray:
     """(frames,) pupil diameter (mm): slow level plus hippus, rate-limited (module docstring).
     ``pupil``: gan.event_data.fit_pupil's fit with the label's ``level_mm``."""
-    burn = int(5 * RATE_HZ)
-    phi = float(np.exp(-1.0 / (pupil["level_tau_s"] * RATE_HZ)))
-    slow = _ar1(phi, rng.standard_normal(frames) * pupil["level_sd_mm"] * np.sqrt(1 - phi * phi))
-    slow += rng.standard_normal() * pupil["level_sd_mm"] * phi ** np.arange(1, frames + 1)  # a stationary start
-    fit = motion["pupil_ar2"]
-    hippus = ar2(fit["a1"], fit["a2"], rng.standard_normal(frames + burn) * fit["sigma_mm"])
-    hippus = fit["view_gain"] * running_mean(hippus)[burn:]
+    pad = LEVEL_MEAN_FRAMES  # the level is a 1 s mean of the pupil: smooth the AR(1) alike, away from the ends
+    slow = slow_noise(pupil["level_tau_s"], pupil["level_sd_mm"], frames + 2 * pad, rng)
+    slow = running_mean(slow, LEVEL_MEAN_FRAMES)[pad : pad + frames]
+    fit = motion["hippus"]
+    scale = np.exp(slow_noise(HIPPUS_SCALE_S, fit["log_scale_sd"], frames, rng))
+    hippus = spectral_noise(np.array(fit["amplitude"]), fit["std_mm"], frames, rng) * scale
     diameter = pupil["level_mm"] + slow + hippus
     if loop:
         blend = np.clip((np.arange(frames) - (frames - 1 - LOOP_BLEND_S * RATE_HZ)) / (LOOP_BLEND_S * RATE_HZ), 0, 1)

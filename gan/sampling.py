@@ -30,7 +30,7 @@ WEIGHTS = Path(__file__).with_name("weights")
 SHIPPED_SETS = {"events": WEIGHTS / "events", "paper": WEIGHTS / "paper"}
 SHIPPED = SHIPPED_SETS["events"]
 EVENT_MODELS = {"event-mdn": NumpyEventMDN, "event-cgan": NumpyEventGenerator}  # architecture.model -> numpy class
-EVENT_META = {"motion": ("drift_yaw", "drift_pitch", "drift_activity_log_sd", "pupil_ar2", "blink_coupling"),
+EVENT_META = {"motion": ("drift_yaw", "drift_pitch", "drift_activity_log_sd", "hippus", "blink_coupling"),
               "pupil": ("offset_mm", "traits", "range_mm", "level_sd_mm", "level_tau_s")}
 MAX_DURATION_S = 2 * 3600.0
 RATE_HZ = 60.0

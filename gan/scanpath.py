@@ -17,8 +17,9 @@ cut into segments at losses too long to bridge (each segment at least ``MIN_SEGM
   empirical quantiles (heavy tails: micro-saccades), and how much its scale varies between
   5 s stretches (the log of its RMS, standard deviation over the segments' 5 s chunks: the
   recordings alternate calm and busy stretches); the pupil's fluctuation around its slow
-  level as an AR(2) process, rendered through the view's 150 ms mean (the fitted residuals are that smooth) with
-  the gain that gives it the residuals' spread; how often a blink carries a gaze shift over ``COUPLED_SHIFT_DEG`` beyond chance.
+  level (hippus) as its amplitude spectrum and robust spread (``hippus_fit``: gan.render draws
+  Gaussian noise with that spectrum, so its smoothness and strength are the recordings'); how
+  often a blink carries a gaze shift over ``COUPLED_SHIFT_DEG`` beyond chance.
 """
 
 from __future__ import annotations
@@ -39,7 +40,9 @@ PUPIL_LEVEL_S = 1.0
 ACTIVITY_CHUNK = 300  # frames of one stretch whose drift scale is measured
 COUPLED_SHIFT_DEG = 5.0
 QUANTILES = 201
-HIPPUS_PROBE = 100_000  # frames simulated to find the hippus gain after the view's pupil mean
+SPECTRUM_FRAMES = 128  # frames per chunk of the hippus spectrum (2.1 s, 0.47 Hz resolution)
+BLINK_MARGIN = 15  # frames around a blink whose pupil the hippus fit leaves out
+HIPPUS_PROBE = 200_000  # samples of the scale mixture the hippus fit calibrates on
 
 
 @dataclass(frozen=True)
@@ -106,19 +109,43 @@ def _ar1(series: list[np.ndarray]) -> tuple[float, np.ndarray]:
     return phi, current - phi * previous
 
 
-def ar2(a1: float, a2: float, innovations: np.ndarray) -> np.ndarray:
-    """The AR(2) series x_k = a1 x_{k-1} + a2 x_{k-2} + e_k, from rest."""
-    out, last, before = np.empty(len(innovations)), 0.0, 0.0
-    for k, e in enumerate(innovations.tolist()):
-        last, before = a1 * last + a2 * before + e, last
-        out[k] = last
-    return out
+def hippus_fit(residuals: list[np.ndarray], near_blink: list[np.ndarray]) -> dict:
+    """The pupil's fluctuation around its slow level, from the chunks of ``SPECTRUM_FRAMES`` with no
+    frame within ``BLINK_MARGIN`` of a blink (lids disturb the measured diameter): the amplitude
+    spectrum (square root of the mean Hann-windowed periodogram, peak 1), and a Gaussian scale
+    mixture for its heavy tails (calm stretches and rare fast light responses; the plain standard
+    deviation is 2.8 times the robust one, 1.4826 x the median absolute deviation): Gaussian noise
+    of ``std_mm`` times exp(a), a a slow process of spread ``log_scale_sd``, both chosen so the
+    mixture has the recordings' plain and robust spreads. (One Gaussian with the plain spread moved
+    the pupil 3 times more from frame to frame than the recordings do; with the robust one, its
+    large steps were missing.)"""
+    window = np.hanning(SPECTRUM_FRAMES)
+    chunks = [r[k : k + SPECTRUM_FRAMES] for r, near in zip(residuals, near_blink)
+              for k in range(0, len(r) - SPECTRUM_FRAMES + 1, SPECTRUM_FRAMES) if not near[k : k + SPECTRUM_FRAMES].any()]
+    if not chunks:
+        return {"amplitude": np.ones(SPECTRUM_FRAMES // 2 + 1).tolist(), "std_mm": 0.0, "log_scale_sd": 0.0}
+    power = np.mean([np.abs(np.fft.rfft((c - c.mean()) * window)) ** 2 for c in chunks], axis=0)
+    values = np.concatenate(chunks)
+    robust = _robust_spread(values)
+    ratio = float(values.std()) / max(robust, 1e-12)
+    probe = np.random.default_rng(0).standard_normal((2, HIPPUS_PROBE))
+    grid = np.linspace(0.0, 2.0, 101)  # candidate log_scale_sd: the mixture's plain / robust spread grows with it
+    mixtures = [probe[0] * np.exp(sd * probe[1]) for sd in grid]
+    sd = float(grid[np.argmin([abs(m.std() / _robust_spread(m) - ratio) for m in mixtures])])
+    base = robust / _robust_spread(probe[0] * np.exp(sd * probe[1]))
+    return {"amplitude": np.sqrt(power / max(power.max(), 1e-300)).round(8).tolist(), "std_mm": round(base, 6),
+            "log_scale_sd": round(sd, 4)}
+
+
+def _robust_spread(values: np.ndarray) -> float:
+    """1.4826 x the median absolute deviation: the standard deviation of a Gaussian, untouched by its tails."""
+    return 1.4826 * float(np.median(np.abs(values - np.median(values))))
 
 
 def fit_motion(parts: list[Segment]) -> dict:
     """The renderer's in-event motion fitted to the segments (module docstring); JSON-ready."""
     drift = {"yaw": [], "pitch": []}
-    residuals, shifts, chance, activity = [], [], [], []
+    residuals, near_blinks, shifts, chance, activity = [], [], [], [], []
     for segment in parts:
         frames = segment.frames
         yaw, pitch = device_to_angles(frames[:, 0], frames[:, 1])
@@ -137,6 +164,7 @@ def fit_motion(parts: list[Segment]) -> dict:
             if counted[chunk].sum() > ACTIVITY_CHUNK // 4 and speed2[chunk][counted[chunk]].mean() > 0:
                 activity.append(0.5 * np.log(speed2[chunk][counted[chunk]].mean()))
         residuals.append(frames[:, 2] - segment.slow_pupil())
+        near_blinks.append(np.convolve(blink, np.ones(2 * BLINK_MARGIN + 1), "same") > 0)
         starts, stops = runs(blink)
         inside = (starts > 0) & (stops < len(frames))
         before, after = starts[inside] - 1, stops[inside]
@@ -150,16 +178,9 @@ def fit_motion(parts: list[Segment]) -> dict:
         phi, residual = _ar1(series)
         motion[f"drift_{axis}"] = {"phi": round(phi, 6), "residual_quantiles": _quantiles(residual)}
     motion["drift_activity_log_sd"] = round(float(np.std(activity)) if len(activity) > 1 else 0.0, 6)
-    design = np.concatenate([np.stack([r[1:-1], r[:-2]], axis=1) for r in residuals])
-    target = np.concatenate([r[2:] for r in residuals])
-    coefficients = np.linalg.lstsq(design, target, rcond=None)[0]
-    spread = float(np.std(target - design @ coefficients))
+    motion["hippus"] = hippus_fit(residuals, near_blinks)
     coupled = float(np.mean(np.array(shifts) > COUPLED_SHIFT_DEG)) if shifts else 0.0
     by_chance = float(np.mean(np.array(chance) > COUPLED_SHIFT_DEG)) if chance else 0.0
-    a1, a2 = float(coefficients[0]), float(coefficients[1])
-    simulated = running_mean(ar2(a1, a2, np.random.default_rng(0).standard_normal(HIPPUS_PROBE) * spread))
-    gain = float(np.concatenate(residuals).std() / max(simulated.std(), 1e-12))
-    motion["pupil_ar2"] = {"a1": round(a1, 6), "a2": round(a2, 6), "sigma_mm": round(spread, 6), "view_gain": round(gain, 6)}
     motion["blink_coupling"] = {"shift_fraction": round(coupled, 4), "chance_fraction": round(by_chance, 4),
                                 "probability": round(max(0.0, (coupled - by_chance) / max(1.0 - by_chance, 1e-6)), 4)}
     return motion

@@ -23,7 +23,7 @@ def motion(drift: float = 0.02, coupling: float = 0.5) -> dict:
     quantiles = np.linspace(-drift, drift, 201).tolist()
     return {"drift_yaw": {"phi": 0.5, "residual_quantiles": quantiles}, "drift_activity_log_sd": 0.3,
             "drift_pitch": {"phi": 0.5, "residual_quantiles": quantiles},
-            "pupil_ar2": {"a1": 1.88, "a2": -0.9, "sigma_mm": 0.014, "view_gain": 1.0},
+            "hippus": {"amplitude": np.exp(-np.arange(65) / 5.0).tolist(), "std_mm": 0.05, "log_scale_sd": 0.5},
             "blink_coupling": {"probability": coupling}}
 
 
@@ -95,6 +95,16 @@ def test_renderer_physiological_bounds_and_determinism():
     assert not np.array_equal(frames, track(model, 100, 3601, seed=5))
 
 
+def test_hippus_has_the_fitted_spread_and_spectrum():
+    amplitude = np.where(np.arange(257) < 20, 1.0, 0.0)  # nothing above 20/256 x 30 Hz = 2.3 Hz
+    noise = render.spectral_noise(amplitude, 0.05, 60 * 600, np.random.default_rng(0))
+    assert noise.std() == pytest.approx(0.05, rel=0.03) and abs(noise.mean()) < 0.002
+    power = np.abs(np.fft.rfft(noise)) ** 2
+    frequency = np.fft.rfftfreq(len(noise), 1 / 60)
+    assert power[frequency > 2.5].sum() < 1e-6 * power.sum()
+    np.testing.assert_array_equal(noise, render.spectral_noise(amplitude, 0.05, 60 * 600, np.random.default_rng(0)))
+
+
 def test_blinks_move_onto_large_saccades():
     yaw = np.where(np.arange(600) < 300, -10.0, 10.0)
     yaw[300:303] = [-5.0, 0.0, 5.0]
@@ -148,5 +158,5 @@ def test_training_an_event_model_is_deterministic_and_samples(tmp_path, capsys, 
     assert status == 0 and (tmp_path / "t.csv").exists()
     from gan.sampling import load_model
     motion = load_model(tmp_path / "a" / "joint").meta["motion"]
-    assert motion["pupil_ar2"]["view_gain"] == 0.0  # the made-up pupils are constant: no hippus to learn
+    assert motion["hippus"]["std_mm"] == 0.0  # the made-up pupils are constant: no hippus to learn
     assert -1 < motion["drift_yaw"]["phi"] < 1
