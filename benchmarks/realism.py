@@ -3,7 +3,8 @@
 Usage: python benchmarks/realism.py [--data DIR] [--source NAME=MODELDIR ...]
                                     [--windows 600] [--seed 0]
 Real windows: gan.data's blink-aware windows of every usable participant. Sources: each ``--source
-NAME=MODELDIR`` (repeatable; default: the shipped sets, ``events`` and ``paper``) loads MODELDIR/joint with gan.sampling.load_model
+NAME=MODELDIR`` (repeatable; default: the shipped sets, ``events`` and ``paper``) loads MODELDIR/joint with
+gan.sampling.load_model
 and samples ``--windows`` windows with gan.sampling.sample_windows, their labels the joint classes of
 real windows drawn at random (so the bins follow the data's mix). The baseline: gan.baseline fitted to
 the real windows, ``--windows`` windows, each given the bins of a random real window (a source without

@@ -54,7 +54,8 @@ class EventScale:
         return out
 
     def to_json(self) -> dict:
-        return {"log_duration_mean": round(self.log_duration_mean, 6), "log_duration_std": round(self.log_duration_std, 6)}
+        return {"log_duration_mean": round(self.log_duration_mean, 6),
+                "log_duration_std": round(self.log_duration_std, 6)}
 
 
 def fit_pupil(parts: list[scanpath.Segment], condition: str) -> dict:

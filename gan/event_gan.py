@@ -79,7 +79,8 @@ class EventTrainConfig:
 
 def train_events(data: Path, config: EventTrainConfig, out: Path, progress: bool = True, log=print) -> Path:
     """Train one event model; writes out/CONDITION.safetensors + .json and returns the stem."""
-    prepared, scale, encoded, labels = training_set(data, config.condition, config.steps, LENGTH + 1, config.stride, log)
+    prepared, scale, encoded, labels = training_set(data, config.condition, config.steps, LENGTH + 1, config.stride,
+                                                    log)
     encoded, labels = torch.from_numpy(encoded), torch.from_numpy(labels)
     torch.manual_seed(config.seed)
     torch.use_deterministic_algorithms(True)

@@ -112,7 +112,8 @@ class NumpyEventMDN:
         self.traits = 5 if architecture["condition"] == "joint" else 1
 
     def mixture(self, context: np.ndarray, labels: np.ndarray):
-        out = _mlp(self.t, np.concatenate([context.reshape(len(context), -1), _embed(self.t, self.traits, labels)], axis=1))
+        inputs = np.concatenate([context.reshape(len(context), -1), _embed(self.t, self.traits, labels)], axis=1)
+        out = _mlp(self.t, inputs)
         k = self.components
         rest = out[:, k:].reshape(len(out), k, 6)
         return out[:, :k], rest[..., :3], np.maximum(rest[..., 3:], MIN_LOG_STD)
@@ -166,7 +167,8 @@ def track(model, label: int, frames: int, seed: int, loop: bool = False) -> np.n
     events = model.generator.scanpaths(model.meta["scale"], np.array([label]), frames / RATE_HZ, rng)[0]
     flags = blinks.sample(model.meta["blinks"], label, frames, np.random.default_rng([seed, 1]))
     pupil = model.meta["pupil"]
-    return render.render(events, model.meta["motion"], pupil | {"level_mm": pupil_offset(pupil, label)}, flags, rng, loop)
+    pupil = pupil | {"level_mm": pupil_offset(pupil, label)}
+    return render.render(events, model.meta["motion"], pupil, flags, rng, loop)
 
 
 def windows(model, labels: np.ndarray, frames: int, rng: np.random.Generator) -> np.ndarray:

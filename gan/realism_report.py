@@ -32,14 +32,16 @@ TARGETS = ("two-sample accuracy <= 0.70; border <= 2 x real; step p50 and p90 wi
            "pupil within 0.15 mm")
 
 
-def compare(real: np.ndarray, bins: np.ndarray, owners: np.ndarray, sources: dict, seed: int, lap=lambda name: None) -> dict:
+def compare(real: np.ndarray, bins: np.ndarray, owners: np.ndarray, sources: dict, seed: int,
+            lap=lambda name: None) -> dict:
     """Every measure for the real windows and each source (module docstring); ``lap(step)`` after each step."""
     everything = {"real": real} | {name: windows for name, (windows, _) in sources.items()}
     result = {"realism": {name: realism(windows) for name, windows in everything.items()}}
     lap("realism measures")
     participants = len(np.unique(owners))
     folds = min(FOLDS, participants)
-    result["two_sample"] = {name: two_sample_accuracy(real, owners, windows, folds, seed) for name, (windows, _) in sources.items()}
+    result["two_sample"] = {name: two_sample_accuracy(real, owners, windows, folds, seed)
+                            for name, (windows, _) in sources.items()}
     halves = min(FOLDS, participants // 2)  # the control splits the participants in two
     result["two_sample_control"] = two_sample_control(real, owners, halves, seed) if halves >= 2 else float("nan")
     lap("two-sample accuracy")
@@ -76,7 +78,8 @@ def _by_measure(cells: dict) -> dict:
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
-    return ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)] + ["| " + " | ".join(r) + " |" for r in rows] + [""]
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    return lines + ["| " + " | ".join(row) + " |" for row in rows] + [""]
 
 
 def markdown(result: dict) -> list[str]:
@@ -87,7 +90,8 @@ def markdown(result: dict) -> list[str]:
                                          for key, label in REALISM_ROWS.items()])
     lines += _table(["real vs", "held-out accuracy (0.5: indistinguishable)"],
                     [[n, f"{result['two_sample'][n]:.3f}"] for n in sources]
-                    + [["control: real vs real (two halves of the participants)", f"{result['two_sample_control']:.3f}"]])
+                    + [["control: real vs real (two halves of the participants)",
+                        f"{result['two_sample_control']:.3f}"]])
     closer = result.get("closer_than_baseline", {})
     models = [n for n in sources if n in closer]
     header = ["measure (W1, median over the 15 trait bins)", "real floor",
@@ -96,9 +100,11 @@ def markdown(result: dict) -> list[str]:
              *(f"{result['events'][n][measure]:.4g} ({closer[n][measure]} of 15)" for n in models),
              f"{result['events']['baseline'][measure]:.4g}" if "baseline" in result["events"] else ""]
             for measure, unit in MEASURES.items()]
-    rows.append(["cells closer to real than the baseline", "", *(f"{sum(closer[n].values())} of 60" for n in models), ""])
+    totals = [f"{sum(closer[n].values())} of 60" for n in models]
+    rows.append(["cells closer to real than the baseline", "", *totals, ""])
     lines += _table(header, rows)
-    lines += _table(["source", "saccades", "slope (ms/deg)", "intercept (ms)", "median peak speed, saccades > 10 deg (deg/s)"],
+    lines += _table(["source", "saccades", "slope (ms/deg)", "intercept (ms)",
+                     "median peak speed, saccades > 10 deg (deg/s)"],
                     [[n, str(m["saccades"]), f"{m['slope_ms_per_deg']:.2f}", f"{m['intercept_ms']:.1f}",
                       f"{m['peak_speed_deg_s']:.0f}"] for n, m in result["main_sequence"].items()])
     lines += _table(["source", "trait bins", "max abs dev. mean x", "max abs dev. mean y", "max abs dev. pupil (mm)",

@@ -119,7 +119,8 @@ def _loop_return(yaw, pitch, m: int) -> float:
 def _drift(motion: dict, count: int, rng: np.random.Generator) -> np.ndarray:
     """(count, 2) in-fixation gaze velocity (deg/frame, yaw and pitch)."""
     spread = motion["drift_activity_log_sd"]
-    gain = np.exp(slow_noise(ACTIVITY_S, spread, count, rng) - spread * spread / 2)  # mean 1: the pooled residuals keep their scale on average
+    # mean 1, so the pooled residuals keep their scale on average
+    gain = np.exp(slow_noise(ACTIVITY_S, spread, count, rng) - spread * spread / 2)
     columns = []
     for axis in ("yaw", "pitch"):
         fit = motion[f"drift_{axis}"]
@@ -129,7 +130,8 @@ def _drift(motion: dict, count: int, rng: np.random.Generator) -> np.ndarray:
     return np.stack(columns, axis=1)
 
 
-def render_gaze(events: np.ndarray, motion: dict, frames: int, rng: np.random.Generator, loop: bool = False) -> np.ndarray:
+def render_gaze(events: np.ndarray, motion: dict, frames: int, rng: np.random.Generator,
+                loop: bool = False) -> np.ndarray:
     """(frames, 2) yaw, pitch (deg) of the gaze along (n, 3) events (duration s, x, y)."""
     yaw, pitch = device_to_angles(events[:, 1], events[:, 2])
     phase = rng.random()
@@ -198,7 +200,8 @@ def couple_blinks(flags: np.ndarray, yaw: np.ndarray, pitch: np.ndarray, probabi
     directions = angles_to_directions(yaw, pitch)
     step = np.degrees(np.arccos(np.clip(np.sum(directions[1:] * directions[:-1], axis=-1), -1, 1))) * RATE_HZ
     starts, stops = runs(step > 100.0)
-    shift = np.degrees(np.arccos(np.clip(np.sum(directions[np.minimum(stops, len(yaw) - 1)] * directions[starts], axis=-1), -1, 1)))
+    landed = directions[np.minimum(stops, len(yaw) - 1)]
+    shift = np.degrees(np.arccos(np.clip(np.sum(landed * directions[starts], axis=-1), -1, 1)))
     big = starts[shift > COUPLED_SHIFT_DEG]
     onsets, ends = runs(flags > 0)
     window, margin = COUPLE_WINDOW_S * RATE_HZ, int(REFRACTORY_S * RATE_HZ)

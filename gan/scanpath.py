@@ -121,7 +121,8 @@ def hippus_fit(residuals: list[np.ndarray], near_blink: list[np.ndarray]) -> dic
     large steps were missing.)"""
     window = np.hanning(SPECTRUM_FRAMES)
     chunks = [r[k : k + SPECTRUM_FRAMES] for r, near in zip(residuals, near_blink)
-              for k in range(0, len(r) - SPECTRUM_FRAMES + 1, SPECTRUM_FRAMES) if not near[k : k + SPECTRUM_FRAMES].any()]
+              for k in range(0, len(r) - SPECTRUM_FRAMES + 1, SPECTRUM_FRAMES)
+              if not near[k : k + SPECTRUM_FRAMES].any()]
     if not chunks:
         return {"amplitude": np.ones(SPECTRUM_FRAMES // 2 + 1).tolist(), "std_mm": 0.0, "log_scale_sd": 0.0}
     power = np.mean([np.abs(np.fft.rfft((c - c.mean()) * window)) ** 2 for c in chunks], axis=0)
