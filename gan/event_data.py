@@ -26,7 +26,7 @@ from gazeexport.errors import InputError
 from . import blinks, scanpath
 from .data import DataSummary, Recording, labels_for, load_recordings, make_windows
 from .event_sampling import bin_design
-from .labels import JOINT_CLASSES, TRAITS
+from .labels import JOINT_CLASSES, LABEL_SCHEME, TRAITS
 from .stats import per_bin_stats
 from .train import class_windows, git_revision
 
@@ -61,21 +61,15 @@ class EventScale:
 def fit_pupil(parts: list[scanpath.Segment], condition: str) -> dict:
     """The slow pupil level per personality (module docstring), JSON-ready."""
     traits = 5 if condition == "joint" else 1
-    levels, labels, pairs = [], [], []
-    for segment in parts:
-        slow = segment.slow_pupil()[::PUPIL_STEP]
-        levels.append(slow)
-        labels.append(np.full(len(slow), labels_for(np.array([segment.bins]), condition)[0]))
-    level, label = np.concatenate(levels), np.concatenate(labels)
+    levels = [segment.slow_pupil()[::PUPIL_STEP] for segment in parts]
+    label = np.concatenate([np.full(len(slow), labels_for(np.array([segment.bins]), condition)[0])
+                            for slow, segment in zip(levels, parts)])
+    level = np.concatenate(levels)
     design = bin_design(label, traits)
     offset = np.linalg.solve(design.T @ design + RIDGE * np.eye(design.shape[1]), design.T @ level)
     deviation = level - design @ offset
-    start = 0
-    for part in levels:  # deviations PUPIL_LAG_STEPS apart within one segment
-        d = deviation[start : start + len(part)]
-        pairs.append(np.stack([d[:-PUPIL_LAG_STEPS], d[PUPIL_LAG_STEPS:]], axis=1))
-        start += len(part)
-    pairs = np.concatenate(pairs)
+    per_segment = np.split(deviation, np.cumsum([len(slow) for slow in levels])[:-1])
+    pairs = np.concatenate([np.stack([d[:-PUPIL_LAG_STEPS], d[PUPIL_LAG_STEPS:]], axis=1) for d in per_segment])
     correlation = float(np.clip(np.corrcoef(pairs.T)[0, 1], 0.05, 0.999))
     lag_s = PUPIL_LAG_STEPS * PUPIL_STEP / scanpath.RATE_HZ
     return {"offset_mm": [round(float(v), 6) for v in offset], "traits": traits,
@@ -88,7 +82,7 @@ class Prepared:
     recordings: list[Recording]
     summary: DataSummary
     segments: list[scanpath.Segment]
-    sequences: np.ndarray  # (N, length, 4) raw events
+    sequences: np.ndarray  # (N, length, 3) raw events
     bins: np.ndarray  # (N, 5) bins of each sequence
     windows: np.ndarray  # (W, 300, 4) blink-aware windows
     window_bins: np.ndarray  # (W, 5)
@@ -129,8 +123,7 @@ def checkpoint_meta(prepared: Prepared, architecture: dict, scale: EventScale, c
         "scale": scale.to_json(),
         "motion": scanpath.fit_motion(prepared.segments),
         "pupil": fit_pupil(prepared.segments, condition),
-        "labels": {"traits": TRAITS, "bins": "0 low, 1 medium, 2 high",
-                   "joint": "class = sum(bin[i] * 3 ** (4 - i)) over O, C, E, A, N"},
+        "labels": LABEL_SCHEME,
         "data": {"used": summary.used, "skipped": {str(k): v for k, v in summary.skipped.items()},
                  "windows": summary.windows, "sequences": len(prepared.sequences),
                  "per_bin": per_bin_stats(prepared.windows, prepared.window_bins),

@@ -21,13 +21,13 @@ from tqdm import tqdm
 
 from .checkpoint import save_checkpoint
 from .event_data import checkpoint_meta, training_set
+from .event_sampling import MIN_LOG_STD
 from .models import LabelEmbedding
 
 HIDDEN = 256
 COMPONENTS = 10
 ORDER = 4  # events of context
 FEATURES = 3  # log duration, x, y
-MIN_LOG_STD = -4.0
 
 
 class EventMDN(nn.Module):

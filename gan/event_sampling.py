@@ -17,9 +17,10 @@ from __future__ import annotations
 import numpy as np
 
 from . import blinks, render
+from .generate import embed_labels, label_digits
 from .scanpath import RATE_HZ
 
-MIN_LOG_STD = -4.0  # gan.event_mdn's clamp
+MIN_LOG_STD = -4.0  # the smallest log standard deviation of a mixture component (gan.event_mdn uses it too)
 REDRAWS = 4
 
 BURN_IN = 2
@@ -34,11 +35,9 @@ def _leaky(v: np.ndarray) -> np.ndarray:
 def bin_design(labels: np.ndarray, traits: int) -> np.ndarray:
     """(N, 1 + 3 traits): an intercept and a 0/1 column per trait and bin of each class label
     (the joint class's base-3 digits O..N; a trait model's label is its bin)."""
-    labels = np.asarray(labels)
-    columns = [np.ones(len(labels))]
-    for index in range(traits):
-        bins = (labels // 3 ** (traits - 1 - index)) % 3
-        columns += [(bins == b).astype(float) for b in range(3)]
+    digits = label_digits(labels, traits)
+    columns = [np.ones(len(digits))]
+    columns += [(digits[:, index] == b).astype(float) for index in range(traits) for b in range(3)]
     return np.stack(columns, axis=1)
 
 
@@ -67,15 +66,14 @@ def clamp(channels: np.ndarray, scale: dict) -> np.ndarray:
 def _chain(step, rows: int, scale: dict, seconds: float) -> np.ndarray:
     """(rows, k, 3) raw events from ``step()``, which makes (rows, n, 3) channels at a time: after
     ``BURN_IN`` x 16 events, until every row lasts ``seconds`` plus the longest fixation."""
-    chunks, covered, burnt = [], np.zeros(rows), 0
-    while burnt < BURN_IN * SEQUENCE or covered.min() < seconds + MAX_FIXATION_S:
-        channels = step()
-        if burnt < BURN_IN * SEQUENCE:
-            burnt += channels.shape[1]
-            continue
-        covered += decode(channels, scale)[..., 0].sum(axis=1)
-        chunks.append(channels)
-    return decode(np.concatenate(chunks, axis=1), scale)
+    burnt = 0
+    while burnt < BURN_IN * SEQUENCE:
+        burnt += step().shape[1]
+    chunks, covered = [], np.zeros(rows)
+    while covered.min() < seconds + MAX_FIXATION_S:
+        chunks.append(decode(step(), scale))
+        covered += chunks[-1][..., 0].sum(axis=1)
+    return np.concatenate(chunks, axis=1)
 
 
 class NumpyEventGenerator:
@@ -87,7 +85,7 @@ class NumpyEventGenerator:
         self.traits = 5 if architecture["condition"] == "joint" else 1
 
     def __call__(self, noise: np.ndarray, labels: np.ndarray, context: np.ndarray) -> np.ndarray:
-        h = np.concatenate([noise, _embed(self.t, self.traits, labels), context], axis=1)
+        h = np.concatenate([noise, embed_labels(self.t, self.traits, labels), context], axis=1)
         raw = _mlp(self.t, h).reshape(len(h), self.length, 3)
         return np.concatenate([raw[..., :1], np.tanh(raw[..., 1:3])], axis=-1)
 
@@ -112,7 +110,7 @@ class NumpyEventMDN:
         self.traits = 5 if architecture["condition"] == "joint" else 1
 
     def mixture(self, context: np.ndarray, labels: np.ndarray):
-        inputs = np.concatenate([context.reshape(len(context), -1), _embed(self.t, self.traits, labels)], axis=1)
+        inputs = np.concatenate([context.reshape(len(context), -1), embed_labels(self.t, self.traits, labels)], axis=1)
         out = _mlp(self.t, inputs)
         k = self.components
         rest = out[:, k:].reshape(len(out), k, 6)
@@ -146,19 +144,15 @@ class NumpyEventMDN:
         return _chain(step, len(labels), scale, seconds)
 
 
-def _embed(t: dict, traits: int, labels: np.ndarray) -> np.ndarray:
-    """gan.models.LabelEmbedding: the sum of one embedding row per trait's bin."""
-    total = 0
-    for index in range(traits):
-        bins = (np.asarray(labels) // 3 ** (traits - 1 - index)) % 3
-        total = total + t[f"embedding.tables.{index}.weight"][bins]
-    return total
-
-
 def _mlp(t: dict, h: np.ndarray) -> np.ndarray:
     """hidden1 -> LeakyReLU -> hidden2 -> LeakyReLU -> out, as both event models have."""
     dense = lambda name, v: v @ t[f"{name}.weight"].T + t[f"{name}.bias"]  # noqa: E731
     return dense("out", _leaky(dense("hidden2", _leaky(dense("hidden1", h)))))
+
+
+def _pupil(model, label: int) -> dict:
+    """The checkpoint's pupil fit with the label's level (``level_mm``), as gan.render takes it."""
+    return model.meta["pupil"] | {"level_mm": pupil_offset(model.meta["pupil"], label)}
 
 
 def track(model, label: int, frames: int, seed: int, loop: bool = False) -> np.ndarray:
@@ -166,9 +160,7 @@ def track(model, label: int, frames: int, seed: int, loop: bool = False) -> np.n
     rng = np.random.default_rng([seed, 2])
     events = model.generator.scanpaths(model.meta["scale"], np.array([label]), frames / RATE_HZ, rng)[0]
     flags = blinks.sample(model.meta["blinks"], label, frames, np.random.default_rng([seed, 1]))
-    pupil = model.meta["pupil"]
-    pupil = pupil | {"level_mm": pupil_offset(pupil, label)}
-    return render.render(events, model.meta["motion"], pupil, flags, rng, loop)
+    return render.render(events, model.meta["motion"], _pupil(model, label), flags, rng, loop)
 
 
 def windows(model, labels: np.ndarray, frames: int, rng: np.random.Generator) -> np.ndarray:
@@ -177,6 +169,5 @@ def windows(model, labels: np.ndarray, frames: int, rng: np.random.Generator) ->
     out = np.empty((len(labels), frames, 4))
     for row, (label, scanpath) in enumerate(zip(labels, events)):
         flags = blinks.sample(model.meta["blinks"], int(label), frames, rng)
-        pupil = model.meta["pupil"] | {"level_mm": pupil_offset(model.meta["pupil"], int(label))}
-        out[row] = render.render(scanpath, model.meta["motion"], pupil, flags, rng)
+        out[row] = render.render(scanpath, model.meta["motion"], _pupil(model, int(label)), flags, rng)
     return out

@@ -42,6 +42,18 @@ def _batch_norm(x: np.ndarray, tensors: dict, name: str) -> np.ndarray:
     return (x - tensors[f"{name}.running_mean"][None, :, None]) * scale[None, :, None] + tensors[f"{name}.bias"][None, :, None]
 
 
+def label_digits(labels: np.ndarray, traits: int) -> np.ndarray:
+    """(N, traits) bins 0..2 of class labels: a joint class's base-3 digits O..N, or a trait model's bin."""
+    labels = np.asarray(labels)
+    return np.stack([(labels // 3 ** (traits - 1 - index)) % 3 for index in range(traits)], axis=-1)
+
+
+def embed_labels(tensors: dict, traits: int, labels: np.ndarray) -> np.ndarray:
+    """gan.models.LabelEmbedding in numpy: the sum of one embedding row per trait's bin."""
+    digits = label_digits(labels, traits)
+    return sum(tensors[f"embedding.tables.{index}.weight"][digits[:, index]] for index in range(traits))
+
+
 class NumpyGenerator:
     """The generator of a checkpoint: __call__(noise (B, 100), labels (B,)) -> (B, 4, T) in [-1, 1]."""
 
@@ -51,17 +63,10 @@ class NumpyGenerator:
         self.latent = architecture["latent"]
         self.traits = 5 if architecture["condition"] == "joint" else 1
 
-    def _embed(self, labels: np.ndarray) -> np.ndarray:
-        total = 0
-        for index in range(self.traits):
-            bins = (labels // 3 ** (self.traits - 1 - index)) % 3
-            total = total + self.t[f"embedding.tables.{index}.weight"][bins]
-        return total
-
     def __call__(self, noise: np.ndarray, labels: np.ndarray) -> np.ndarray:
         t, quarter = self.t, self.length // 4
         dense = lambda name, v: v @ t[f"{name}.weight"].T + t[f"{name}.bias"]  # noqa: E731
-        label = np.repeat(dense("label_dense", self._embed(np.asarray(labels)))[:, :, None], quarter, axis=2)
+        label = np.repeat(dense("label_dense", embed_labels(self.t, self.traits, labels))[:, :, None], quarter, axis=2)
         hidden = dense("noise_dense", noise.astype(np.float32))
         hidden = np.where(hidden > 0, hidden, 0.2 * hidden).reshape(-1, 4, quarter)
         h = np.concatenate([hidden, label], axis=1)

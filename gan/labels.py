@@ -12,6 +12,8 @@ TRAITS = "OCEAN"
 FILE_ORDER = "NEOAC"
 BIN_LETTERS = "LMH"
 JOINT_CLASSES = 3 ** len(TRAITS)
+LABEL_SCHEME = {"traits": TRAITS, "bins": "0 low, 1 medium, 2 high",
+                "joint": "class = sum(bin[i] * 3 ** (4 - i)) over O, C, E, A, N"}  # as checkpoints record it
 
 
 def file_bins_to_ocean(file_bins) -> tuple[int, ...]:

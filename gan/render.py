@@ -41,6 +41,7 @@ from gazeexport.gaze import angles_to_device, angles_to_directions, device_to_an
 from gazeexport.runs import runs
 
 from .blinks import REFRACTORY_S
+from .events import SACCADE_DEG_S, step_speed
 from .scanpath import COUPLED_SHIFT_DEG, PUPIL_LEVEL_S, RATE_HZ
 from .view import running_mean
 
@@ -198,8 +199,7 @@ def couple_blinks(flags: np.ndarray, yaw: np.ndarray, pitch: np.ndarray, probabi
                   rng: np.random.Generator) -> np.ndarray:
     """Blink flags with each blink, at ``probability``, moved to start as a large saccade starts nearby."""
     directions = angles_to_directions(yaw, pitch)
-    step = np.degrees(np.arccos(np.clip(np.sum(directions[1:] * directions[:-1], axis=-1), -1, 1))) * RATE_HZ
-    starts, stops = runs(step > 100.0)
+    starts, stops = runs(step_speed(directions[None])[0] > SACCADE_DEG_S)  # gan.events' saccades
     landed = directions[np.minimum(stops, len(yaw) - 1)]
     shift = np.degrees(np.arccos(np.clip(np.sum(landed * directions[starts], axis=-1), -1, 1)))
     big = starts[shift > COUPLED_SHIFT_DEG]

@@ -39,7 +39,7 @@ RATE_HZ = 60.0
 @dataclass(frozen=True)
 class Model:
     name: str  # "joint" or a trait letter
-    generator: NumpyGenerator | NumpyEventGenerator
+    generator: NumpyGenerator | NumpyEventGenerator | NumpyEventMDN
     normaliser: Normaliser | None  # the paper model's channel scale (None for the event model)
     meta: dict
 
@@ -50,6 +50,11 @@ class Model:
     @property
     def class_windows(self) -> dict[int, int]:
         return {int(k): v for k, v in self.meta["data"]["class_windows"].items()}
+
+
+def model_path(choice: str | Path | None, default: str = "events") -> Path:
+    """A shipped set's folder by name (``events``, ``paper``), or the checkpoint or folder given."""
+    return SHIPPED_SETS[choice or default] if (choice or default) in SHIPPED_SETS else Path(choice)
 
 
 def load_model(path: Path) -> Model:

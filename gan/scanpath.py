@@ -31,10 +31,9 @@ import numpy as np
 from gazeexport.gaze import device_to_angles
 from gazeexport.runs import runs
 
-from .events import SACCADE_DEG_S, gaze_directions, row_runs, step_speed
+from .events import RATE_HZ, SACCADE_DEG_S, gaze_directions, row_runs, step_speed
 from .view import animation_view, running_mean
 
-RATE_HZ = 60.0
 MIN_SEGMENT_S = 10.0
 PUPIL_LEVEL_S = 1.0
 ACTIVITY_CHUNK = 300  # frames of one stretch whose drift scale is measured
@@ -97,6 +96,11 @@ def sequences(parts: list[Segment], length: int, stride: int) -> tuple[np.ndarra
     return np.stack(found), np.array(bins, np.int64), np.array(owners)
 
 
+def near_blink(blink: np.ndarray, margin: int) -> np.ndarray:
+    """(T,) True on blink frames and on the ``margin`` frames either side of them."""
+    return np.convolve(blink, np.ones(2 * margin + 1), "same") > 0
+
+
 def _quantiles(values: np.ndarray) -> list[float]:
     return np.quantile(values, np.linspace(0.0, 1.0, QUANTILES)).round(6).tolist()
 
@@ -151,7 +155,7 @@ def fit_motion(parts: list[Segment]) -> dict:
         frames = segment.frames
         yaw, pitch = device_to_angles(frames[:, 0], frames[:, 1])
         blink = frames[:, 3] > 0.5
-        near = blink | np.roll(blink, 1) | np.roll(blink, -1)
+        near = near_blink(blink, 1)
         speed2 = np.zeros(len(frames))
         counted = np.zeros(len(frames), bool)
         for first, stop in zip(segment.landing, segment.leaving):
@@ -165,7 +169,7 @@ def fit_motion(parts: list[Segment]) -> dict:
             if counted[chunk].sum() > ACTIVITY_CHUNK // 4 and speed2[chunk][counted[chunk]].mean() > 0:
                 activity.append(0.5 * np.log(speed2[chunk][counted[chunk]].mean()))
         residuals.append(frames[:, 2] - segment.slow_pupil())
-        near_blinks.append(np.convolve(blink, np.ones(2 * BLINK_MARGIN + 1), "same") > 0)
+        near_blinks.append(near_blink(blink, BLINK_MARGIN))
         starts, stops = runs(blink)
         inside = (starts > 0) & (stops < len(frames))
         before, after = starts[inside] - 1, stops[inside]

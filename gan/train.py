@@ -27,7 +27,7 @@ from gazeexport.errors import InputError
 from . import blinks, models
 from .checkpoint import load_checkpoint, save_checkpoint
 from .data import Normaliser, labels_for, load_recordings, make_windows
-from .labels import JOINT_CLASSES, TRAITS
+from .labels import JOINT_CLASSES, LABEL_SCHEME, TRAITS
 from .stats import per_bin_stats
 
 
@@ -133,8 +133,7 @@ def train(data: Path, config: TrainConfig, out: Path, progress: bool = True, log
                          "length": config.length, "latent": models.LATENT, "embedding": models.EMBEDDING,
                          "kernel": models.KERNEL, "channels": ["x", "y", "pupil", "blink"]},
         "normaliser": normaliser.to_json(),
-        "labels": {"traits": TRAITS, "bins": "0 low, 1 medium, 2 high",
-                   "joint": "class = sum(bin[i] * 3 ** (4 - i)) over O, C, E, A, N"},
+        "labels": LABEL_SCHEME,
         "data": {"used": summary.used, "skipped": {str(k): v for k, v in summary.skipped.items()}, "windows": summary.windows,
                  "per_bin": per_bin_stats(raw, bins), "class_windows": class_windows(bins)},
         "blinks": blinks.fit(recordings, raw, bins, config.condition),

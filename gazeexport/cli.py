@@ -144,9 +144,9 @@ def parse_duration(text: str) -> float:
 def pick_model(choice: str | None, name: str, code: str):
     """Model ``name`` ("joint" or a trait) from a shipped set (events, paper; default events),
     a checkpoint folder or one checkpoint."""
-    from gan.sampling import SHIPPED, SHIPPED_SETS, load_model
+    from gan.sampling import load_model, model_path
 
-    path = SHIPPED_SETS.get(choice, Path(choice)) if choice else SHIPPED
+    path = model_path(choice)
     model = load_model(path / name if path.is_dir() else path)
     if model.name != name:
         raise InputError(f"{path} is the {model.name} model; code {code} needs the {name} model")
@@ -158,7 +158,7 @@ def pick_model(choice: str | None, name: str, code: str):
 @click.option("--duration", default="30s", show_default=True, help="Clip length: 30s, 2m, 1h, 1m30s (at most 2 h).")
 @click.option("--seed", default="0", show_default=True, help="Random seed (a whole number, 0 or more); the same seed gives the same files.")
 @click.option("--fps", type=float, default=60.0, show_default=True, help="Animation frames per second.")
-@click.option("--model", "model_path", help="events (the default: event model + physiological renderer), paper (the seed paper's dense cGAN), or a checkpoint or folder of them.")
+@click.option("--model", "chosen", help="events (the default: event model + physiological renderer), paper (the seed paper's dense cGAN), or a checkpoint or folder of them.")
 @click.option("--loop", is_flag=True, help="Make a looping clip: the last frame equals the first and leads into it like any other frame.")
 @_character_options
 @click.option("-o", "--output", type=click.Path(path_type=Path, dir_okay=False), help=f"Output file; format from its extension ({known()}).")
@@ -166,7 +166,7 @@ def pick_model(choice: str | None, name: str, code: str):
 @click.option("--focus-distance", type=float, default=1.5, show_default=True, help="Metres to the point both eyes converge on.")
 @click.option("--no-filter", is_flag=True, help="Animate the sampled track exactly (no saccade-preserving clean-up).")
 @click.option("--force", is_flag=True, help="Replace output files that exist.")
-def sample(code, duration, seed, fps, model_path, loop, rig_name, profile, maps, character, flatten, output, formats, focus_distance, no_filter, force) -> None:
+def sample(code, duration, seed, fps, chosen, loop, rig_name, profile, maps, character, flatten, output, formats, focus_distance, no_filter, force) -> None:
     """Sample personality-driven eye behaviour from the trained models and write it as animation files."""
     import numpy as np
 
@@ -187,9 +187,9 @@ def sample(code, duration, seed, fps, model_path, loop, rig_name, profile, maps,
         paths = output_paths(output, formats.split(",") if formats else None)
     check_writable(list(paths.values()), force)
     given = code.strip().upper()
-    joint = pick_model(model_path, "joint", given) if sum(b is not None for b in bins) != 1 else None
+    joint = pick_model(chosen, "joint", given) if sum(b is not None for b in bins) != 1 else None
     condition = choose_condition(bins, joint.class_windows if joint else {}, np.random.default_rng(seed_value))
-    model = joint or pick_model(model_path, condition.model, condition.code)
+    model = joint or pick_model(chosen, condition.model, condition.code)
     click.echo(f"sampling {seconds:g} s of {condition.code} from the {condition.model} model (seed {seed_value})")
     arrays = sample_arrays(model, condition.label, seconds, seed_value, loop)
     track = GazeTrack(arrays["time"], arrays["x"], arrays["y"], arrays["pupil_mm"], arrays["blink"])
@@ -200,7 +200,7 @@ def sample(code, duration, seed, fps, model_path, loop, rig_name, profile, maps,
 @click.option("--data", type=click.Path(path_type=Path), envvar="GAZEEXPORT_DATA", required=True, help="Hoppe data set folder (default: $GAZEEXPORT_DATA).")
 @click.option("--condition", type=click.Choice(["joint", *TRAITS]), default="joint", show_default=True, help="One joint model (243 classes) or one trait's model.")
 @click.option("--kind", type=click.Choice(["event-mdn", "event-cgan", "paper"]), default="event-mdn", show_default=True, help="event-mdn: the default model's event MDN; event-cgan: the event GAN; paper: the seed paper's dense cGAN.")
-@click.option("--steps", type=click.IntRange(min=1), help="Optimiser steps of an event model (default: 10000 for event-mdn, 12000 for event-cgan).")
+@click.option("--steps", type=click.IntRange(min=1), help="Optimiser steps of an event model (default: 20000 for event-mdn, 12000 for event-cgan).")
 @click.option("--epochs", type=int, default=40, show_default=True, help="Epochs of the paper model.")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--stride", type=int, default=60, show_default=True, help="Frames between window starts.")
@@ -225,22 +225,22 @@ def train(data, condition, kind, steps, epochs, seed, stride, strict, out) -> No
 
 @cli.command()
 @click.option("--data", type=click.Path(path_type=Path), envvar="GAZEEXPORT_DATA", required=True, help="Hoppe data set folder (default: $GAZEEXPORT_DATA).")
-@click.option("--model", "model_path", help="paper (the default: the seed paper's models, whose Table 1 this reproduces), events, or a checkpoint or folder of them.")
+@click.option("--model", "chosen", help="paper (the default: the seed paper's models, whose Table 1 this reproduces), events, or a checkpoint or folder of them.")
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="Report folder to create: report.md, metrics.json, PNG figures.")
 @click.option("--windows", type=click.IntRange(min=1), default=1000, show_default=True, help="Synthetic windows per trait bin (joint model and baseline: 3 x).")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option("--epochs", type=click.IntRange(min=1), default=30, show_default=True, help="Classifier training epochs (per split).")
 @click.option("--folds", type=click.IntRange(min=2), default=5, show_default=True, help="Participant-disjoint folds.")
 @click.option("--force", is_flag=True, help="Replace the report folder if it exists.")
-def evaluate(data, model_path, output, windows, seed, epochs, folds, force) -> None:
+def evaluate(data, chosen, output, windows, seed, epochs, folds, force) -> None:
     """The paper's evaluation (classifier, inception scores, figures) under its protocol and a participant-disjoint one."""
     try:
         from gan.evaluation import EvalConfig, evaluate as run_evaluation, load_models
-        from gan.sampling import SHIPPED_SETS, load_model
+        from gan.sampling import SHIPPED_SETS, load_model, model_path
     except ImportError as error:
         raise InputError(f"evaluation needs torch, tqdm and matplotlib (pip install 'gazeexport[train,eval]'): {error}") from None
     check_folder_writable(output, force)
-    path = SHIPPED_SETS.get(model_path or "paper", Path(model_path or "."))
+    path = model_path(chosen, default="paper")
     models = load_models(path)
     others = {f"{name} (shipped)": load_model(folder / "joint") for name, folder in SHIPPED_SETS.items()
               if folder.resolve() != path.resolve()}  # the realism section compares them too
