@@ -51,7 +51,8 @@ def realism(windows: np.ndarray) -> dict[str, float]:
     clear = _clear_steps(view)
     steps = _gaze_steps(view)[clear]
     pupil = _pupil_steps(view)[clear]
-    result = {"border": float(_at_border(view).mean()), "spread_x": float(np.median(view[..., 0].std(axis=1)))}
+    result = {"border": float(_at_border(view).mean()), "spread_x": float(np.median(view[..., 0].std(axis=1))),
+              "spread_y": float(np.median(view[..., 1].std(axis=1)))}
     result |= dict(zip(("step_p50", "step_p90"), np.percentile(steps, [50, 90]).tolist()))
     result["still"] = float(np.mean(steps < STILL))
     pupil_names = ("pupil_step_p50", "pupil_step_p90", "pupil_step_p99")

@@ -18,6 +18,7 @@ from .realism import (event_distances, main_sequence, peak_speed, per_bin_summar
 REALISM_ROWS = {  # gan.realism.realism key -> row label
     "border": "border (fraction of frames within 0.02 of an edge)",
     "spread_x": "spread x (median per-window std, device)",
+    "spread_y": "spread y (median per-window std, device)",
     "step_p50": "gaze step p50 (device)",
     "step_p90": "gaze step p90 (device)",
     "still": "still (fraction of steps < 0.005)",

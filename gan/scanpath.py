@@ -117,11 +117,11 @@ def hippus_fit(residuals: list[np.ndarray], near_blink: list[np.ndarray]) -> dic
     """The pupil's fluctuation around its slow level, from the chunks of ``SPECTRUM_FRAMES`` with no
     frame within ``BLINK_MARGIN`` of a blink (lids disturb the measured diameter): the amplitude
     spectrum (square root of the mean Hann-windowed periodogram, peak 1), and a Gaussian scale
-    mixture for its heavy tails (calm stretches and rare fast light responses; the plain standard
-    deviation is 2.8 times the robust one, 1.4826 x the median absolute deviation): Gaussian noise
+    mixture for its heavy tails (calm stretches and rare fast light responses: the plain standard
+    deviation is several times the robust one, 1.4826 x the median absolute deviation): Gaussian noise
     of ``std_mm`` times exp(a), a a slow process of spread ``log_scale_sd``, both chosen so the
     mixture has the recordings' plain and robust spreads. (One Gaussian with the plain spread moved
-    the pupil 3 times more from frame to frame than the recordings do; with the robust one, its
+    the pupil 2.3 times more from frame to frame than the recordings do; with the robust one, its
     large steps were missing.)"""
     window = np.hanning(SPECTRUM_FRAMES)
     chunks = [r[k : k + SPECTRUM_FRAMES] for r, near in zip(residuals, near_blink)

@@ -90,7 +90,7 @@ def test_constant_window_has_no_step_and_is_still():
     measures = realism.realism(windows_of(0.3, 0.6, count=3))
     assert measures["step_p50"] == measures["step_p90"] == 0.0
     assert measures["still"] == 1.0
-    assert measures["spread_x"] == 0.0
+    assert measures["spread_x"] == measures["spread_y"] == 0.0
     assert measures["pupil_step_p50"] == measures["pupil_step_p99"] == 0.0
 
 
@@ -158,6 +158,10 @@ def test_event_distances_of_a_set_against_itself_are_zero():
     distances = realism.event_distances(windows, bins, windows, bins)
     assert len(distances) == 60 and {key[2] for key in distances} == set(MEASURES)
     assert all(value == 0.0 for value in distances.values())
+    other = saccade_windows(np.random.default_rng(6), 30, 0.004, 0.02, blinks=True)  # other amplitudes, same blinks
+    apart = realism.event_distances(other, bins, windows, bins)
+    assert all(apart[(trait, letter, "saccade_amplitude")] > 0.1 for trait in "OCEAN" for letter in "LMH")
+    assert all(apart[(trait, letter, "blink_duration")] == 0 for trait in "OCEAN" for letter in "LMH")  # same blinks
 
 
 def test_real_floor_compares_two_halves_of_the_participants():
