@@ -6,7 +6,8 @@ torch's), and each makes scanpaths of any length that start from the average eve
 - ``NumpyEventGenerator`` (gan.event_gan): a chain of generated sequences, each with the
   previous one's last event as its context;
 - ``NumpyEventMDN`` (gan.event_mdn): one event at a time from the mixture given the ones before
-  (a landing point outside the view is drawn again, up to ``REDRAWS`` times).
+  (a landing point outside the view is drawn again from the whole mixture, up to ``REDRAWS``
+  times: the mixture truncated to the view).
 Events are decoded with the checkpoint's scale: durations kept within [1 frame,
 ``MAX_FIXATION_S``], landing points within the view. gan.render turns them into frames, with the
 checkpoint's pupil level for the label (``pupil_offset``) and blinks from its blink model.
@@ -129,14 +130,16 @@ class NumpyEventMDN:
                 logits, means, log_std = self.mixture(context, labels)
                 weights = np.exp(logits - logits.max(axis=1, keepdims=True))
                 cumulative = np.cumsum(weights / weights.sum(axis=1, keepdims=True), axis=1)
-                chosen = np.minimum((cumulative < rng.random((len(labels), 1))).sum(axis=1), self.components - 1)
-                event = means[rows, chosen] + np.exp(log_std[rows, chosen]) * rng.standard_normal((len(labels), 3))
-                for _ in range(REDRAWS):  # landing points outside the view are drawn again
+
+                def draw():  # component, then the Gaussian: one draw from the mixture per row
+                    chosen = np.minimum((cumulative < rng.random((len(labels), 1))).sum(axis=1), self.components - 1)
+                    return means[rows, chosen] + np.exp(log_std[rows, chosen]) * rng.standard_normal((len(labels), 3))
+                event = draw()
+                for _ in range(REDRAWS):  # the mixture truncated to the view: outside landings are drawn anew
                     outside = np.abs(event[:, 1:3]).max(axis=1) > 1.0
                     if not outside.any():
                         break
-                    again = means[rows, chosen] + np.exp(log_std[rows, chosen]) * rng.standard_normal((len(labels), 3))
-                    event[outside] = again[outside]
+                    event[outside] = draw()[outside]
                 event = clamp(event, scale)
                 made[:, k] = event
                 context = np.concatenate([context[:, 1:], event[:, None]], axis=1)

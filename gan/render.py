@@ -19,9 +19,10 @@ next landing point; s_{i+1} = s_i + d_i + D_i.
 - Pupil (mm): the label's slow level (gan.event_data.fit_pupil) plus its stationary AR(1)
   deviation (the fitted spread and time constant) through the same 1 s mean the fit saw, plus
   the hippus (Gaussian noise with the recordings' amplitude spectrum, its scale varying with a
-  ``HIPPUS_SCALE_S`` time constant as gan.scanpath.hippus_fit fitted it), then no per-frame
-  change over ``PUPIL_MAX_STEP_MM`` (about 5 mm/s, the light reflex's fastest constriction), within the
-  recordings' range of slow levels.
+  ``HIPPUS_SCALE_S`` time constant as gan.scanpath.hippus_fit fitted it), reflected into the
+  recordings' range of slow levels (clipping left the pupil flat at a bound for seconds), then
+  no per-frame change over ``PUPIL_MAX_STEP_MM`` (about 5 mm/s, the light reflex's fastest
+  constriction).
 - Blinks: the renewal model's flags (gan.blinks), each moved onto a saccade of over
   ``gan.scanpath.COUPLED_SHIFT_DEG`` starting within ``COUPLE_WINDOW_S`` with the fitted
   coupling probability (blinks accompany large gaze shifts).
@@ -184,7 +185,7 @@ def render_pupil(pupil: dict, motion: dict, frames: int, rng: np.random.Generato
     fit = motion["hippus"]
     scale = np.exp(slow_noise(HIPPUS_SCALE_S, fit["log_scale_sd"], frames, rng))
     hippus = spectral_noise(np.array(fit["amplitude"]), fit["std_mm"], frames, rng) * scale
-    diameter = pupil["level_mm"] + slow + hippus
+    diameter = reflect(pupil["level_mm"] + slow + hippus, *pupil["range_mm"])
     if loop:
         blend = np.clip((np.arange(frames) - (frames - 1 - LOOP_BLEND_S * RATE_HZ)) / (LOOP_BLEND_S * RATE_HZ), 0, 1)
         diameter = diameter + (diameter[0] - diameter[-1]) * blend * blend * (3 - 2 * blend)
@@ -220,11 +221,12 @@ def couple_blinks(flags: np.ndarray, yaw: np.ndarray, pitch: np.ndarray, probabi
     return out
 
 
-def _reflect(values: np.ndarray) -> np.ndarray:
-    """Device coordinates folded back into [0, 1] at the view's edges (drift bounces off an edge
-    instead of sticking to it, as clipping would)."""
-    folded = np.abs(values) % 2.0
-    return np.where(folded > 1.0, 2.0 - folded, folded)
+def reflect(values: np.ndarray, low: float = 0.0, high: float = 1.0) -> np.ndarray:
+    """Values folded back into [low, high] at its ends: a process that reaches a bound bounces off it
+    instead of sticking to it, as clipping would (gaze at the view's edges, the pupil at its range)."""
+    width = high - low
+    folded = np.abs(np.asarray(values) - low) % (2.0 * width)
+    return low + np.where(folded > width, 2.0 * width - folded, folded)
 
 
 def drop_edge_blinks(flags: np.ndarray) -> np.ndarray:
@@ -247,7 +249,7 @@ def render(events: np.ndarray, motion: dict, pupil: dict, flags: np.ndarray, rng
     diameter = render_pupil(pupil, motion, frames, rng, loop)
     blink = couple_blinks(flags, gaze[:, 0], gaze[:, 1], motion["blink_coupling"]["probability"], rng)
     x, y = angles_to_device(gaze[:, 0], gaze[:, 1])
-    out = np.stack([_reflect(x), _reflect(y), diameter, blink.astype(np.float64)], axis=1)
+    out = np.stack([reflect(x), reflect(y), diameter, blink.astype(np.float64)], axis=1)
     if loop:
         out[:, 3] = drop_edge_blinks(out[:, 3])
         out[-1] = out[0]

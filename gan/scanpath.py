@@ -113,7 +113,7 @@ def _ar1(series: list[np.ndarray]) -> tuple[float, np.ndarray]:
     return phi, current - phi * previous
 
 
-def hippus_fit(residuals: list[np.ndarray], near_blink: list[np.ndarray]) -> dict:
+def hippus_fit(residuals: list[np.ndarray], near_blinks: list[np.ndarray]) -> dict:
     """The pupil's fluctuation around its slow level, from the chunks of ``SPECTRUM_FRAMES`` with no
     frame within ``BLINK_MARGIN`` of a blink (lids disturb the measured diameter): the amplitude
     spectrum (square root of the mean Hann-windowed periodogram, peak 1), and a Gaussian scale
@@ -124,7 +124,7 @@ def hippus_fit(residuals: list[np.ndarray], near_blink: list[np.ndarray]) -> dic
     the pupil 2.3 times more from frame to frame than the recordings do; with the robust one, its
     large steps were missing.)"""
     window = np.hanning(SPECTRUM_FRAMES)
-    chunks = [r[k : k + SPECTRUM_FRAMES] for r, near in zip(residuals, near_blink)
+    chunks = [r[k : k + SPECTRUM_FRAMES] for r, near in zip(residuals, near_blinks)
               for k in range(0, len(r) - SPECTRUM_FRAMES + 1, SPECTRUM_FRAMES)
               if not near[k : k + SPECTRUM_FRAMES].any()]
     if not chunks:

@@ -15,7 +15,7 @@ from gan.scanpath import Segment, fixation_spans
 from gazeexport.gaze import angles_to_device, device_to_angles
 
 SCALE = {"log_duration_mean": -1.8, "log_duration_std": 1.0}
-PUPIL = {"offset_mm": [3.0] + [0.1] * 15, "traits": 5, "range_mm": [1.6, 8.2], "level_sd_mm": 0.4, "level_tau_s": 8.0}
+PUPIL = {"offset_mm": [2.0] + [0.1] * 15, "traits": 5, "range_mm": [1.6, 3.2], "level_sd_mm": 0.8, "level_tau_s": 8.0}
 BLINKS = {"interval_shape": 2.0, "durations_frames": [0, 0, 0, 4, 6, 4, 2], "log_rate": [np.log(25.0)] + [0.0] * 15}
 
 
@@ -93,6 +93,8 @@ def test_renderer_physiological_bounds_and_determinism():
     assert frames.shape == (3601, 4) and np.isfinite(frames).all()
     assert np.all((frames[:, :2] >= 0) & (frames[:, :2] <= 1))
     assert np.abs(np.diff(frames[:, 2])).max() <= render.PUPIL_MAX_STEP_MM + 1e-12  # the light reflex's top speed
+    low, high = PUPIL["range_mm"]
+    assert np.all((frames[:, 2] >= low) & (frames[:, 2] <= high)) and np.all(np.diff(frames[:, 2]) != 0)  # never stuck
     assert set(np.unique(frames[:, 3])) == {0.0, 1.0}
     np.testing.assert_array_equal(frames, track(model, 100, 3601, seed=4))
     assert not np.array_equal(frames, track(model, 100, 3601, seed=5))
