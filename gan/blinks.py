@@ -7,11 +7,16 @@ drawn from a model whose per-bin rates follow the data by construction:
 
 - rate (blinks/min): a trait model's bin uses the training windows' rate for that bin; the
   joint model uses a Poisson log-linear model, log rate = b + sum over traits of w[trait, bin],
-  fitted to the training windows (ridge 1e-2), so all 243 codes get a rate;
+  fitted to the training windows (ridge 1e-2), so all 243 codes get a rate, held to the range of
+  the rates of the codes the windows hold (``rate_range_per_min``): a code the data never saw
+  composes its rate from the bins it has but never blinks faster or slower than a trained code;
 - onset-to-onset intervals: the blink's duration plus 100 ms plus a gamma-distributed wait,
   its shape fitted to the recordings' inter-blink intervals (1 / CV^2), its mean set so the
   intervals average 60 / rate seconds; the process starts a minute before frame 0 (stationary);
-- durations: drawn from the recordings' blink durations (frames at 60 Hz).
+  intervals are measured between blinks with no tracker loss between them;
+- durations: drawn from the recordings' well-tracked blinks (frames at 60 Hz): those with no tracker
+  loss within ``CLEAR_OF_LOSS_S``, since the tracker's "Blink" next to a loss is partly loss, up to
+  their 99th percentile (no drawn blink is longer than the longest 1 % of real ones).
 Parameters live in the checkpoint metadata ("blinks").
 """
 
@@ -30,6 +35,8 @@ BURN_IN_S = 60.0
 REFRACTORY_S = 0.1
 SHAPE_RANGE = (0.2, 50.0)  # the interval shape (1 / CV^2) as fitted; a checkpoint's must lie within
 MAX_RATE_PER_MIN = 200.0  # blinks per minute a checkpoint may give (people blink 5 to 60 times; a draw sizes by it)
+CLEAR_OF_LOSS_S = 1.0
+LONGEST_QUANTILE = 0.99
 MAX_BLINK_FRAMES = 600  # the longest blink of a checkpoint's duration histogram: 10 s at 60 Hz
 
 
@@ -44,19 +51,27 @@ def _design(bins: np.ndarray) -> np.ndarray:
 def fit(recordings, windows: np.ndarray, bins: np.ndarray, condition: str) -> dict:
     """Blink model parameters from the recordings (intervals, durations) and training windows (rates)."""
     intervals, durations = [], []
+    margin = int(CLEAR_OF_LOSS_S * RATE_HZ)
     for recording in recordings:
         starts, stops = runs(recording.features[:, 3] > 0.5)
-        durations += (stops - starts).tolist()
-        gaps = np.diff(starts)
-        broken = np.array([recording.excluded[a:b].any() for a, b in zip(starts[:-1], starts[1:])], bool)
-        intervals += (gaps[~broken] / RATE_HZ).tolist()
+        lost_before = np.concatenate([[0], np.cumsum(recording.lost)])
+        after, before = np.minimum(stops + margin, len(recording.lost)), np.maximum(starts - margin, 0)
+        near_loss = lost_before[after] > lost_before[before]
+        durations += (stops - starts)[~near_loss].tolist()
+        broken = lost_before[starts[1:]] > lost_before[starts[:-1]]
+        intervals += (np.diff(starts)[~broken] / RATE_HZ).tolist()
     intervals = np.array(intervals)
     shape = float(np.clip(intervals.mean() ** 2 / max(intervals.var(), 1e-9), *SHAPE_RANGE))  # 1 / CV^2, bounded
+    durations = np.array(durations)
+    durations = durations[durations <= np.quantile(durations, LONGEST_QUANTILE)]
     onsets = (windows[:, 0, 3] > 0.5) + np.sum((windows[:, 1:, 3] > 0.5) & (windows[:, :-1, 3] <= 0.5), axis=1)
     minutes = windows.shape[1] / RATE_HZ / 60.0
     model = {"interval_shape": round(shape, 4), "durations_frames": np.bincount(durations).tolist()}
     if condition == "joint":
-        model["log_rate"] = _poisson_fit(_design(bins), onsets, minutes).round(6).tolist()
+        weights = _poisson_fit(_design(bins), onsets, minutes)
+        trained = np.exp(_design(np.unique(bins, axis=0)) @ weights)  # the rate of every code the windows hold
+        model["log_rate"] = weights.round(6).tolist()
+        model["rate_range_per_min"] = [round(float(trained.min()), 4), round(float(trained.max()), 4)]
     else:
         column = bins[:, TRAITS.index(condition)]
         model["rate_per_bin"] = [
@@ -84,7 +99,9 @@ def rate(model: dict, label: int) -> float:
     """Blinks per minute for a class label (joint class or a trait bin)."""
     if model.get("log_rate") is not None:
         bins = np.array([class_bins(label)])
-        return float(np.exp(_design(bins) @ np.array(model["log_rate"]))[0])
+        value = float(np.exp(_design(bins) @ np.array(model["log_rate"]))[0])
+        bounds = model.get("rate_range_per_min")  # absent from checkpoints fitted before the bound
+        return float(np.clip(value, *bounds)) if bounds else value
     value = model["rate_per_bin"][label]
     return float(value) if value is not None else float(np.nanmean([v for v in model["rate_per_bin"] if v is not None]))
 

@@ -78,10 +78,13 @@ class Blinks(Struct):
     rate_per_bin: (
         Annotated[list[_real(ge=0.0, le=MAX_RATE_PER_MIN) | None], Meta(min_length=3, max_length=3)] | None
     ) = None
+    rate_range_per_min: _reals(0.0, MAX_RATE_PER_MIN, 2, 2) | None = None  # the trained codes' rates
 
     def __post_init__(self) -> None:
         if not any(self.durations_frames):
             raise ValueError("durations_frames counts no blink")
+        if self.rate_range_per_min is not None and not self.rate_range_per_min[0] <= self.rate_range_per_min[1]:
+            raise ValueError(f"rate_range_per_min {self.rate_range_per_min} is not a low and a higher high")
         if self.rate_per_bin is not None and all(rate is None for rate in self.rate_per_bin):
             raise ValueError("rate_per_bin has no rate")
         if self.log_rate is not None:  # the fastest class: the intercept plus each trait's largest weight
@@ -134,14 +137,17 @@ class Pupil(Struct):
     range_mm: _reals(0.0, 20.0, 2, 2)
     level_sd_mm: _real(ge=0.0, le=10.0)
     level_tau_s: _real(ge=1e-3, le=1e6)  # divides
+    code_level_range_mm: _reals(0.0, 20.0, 2, 2) | None = None  # the trained codes' mean levels
 
     def __post_init__(self) -> None:
         if len(self.offset_mm) != 1 + 3 * self.traits:
             raise ValueError(
                 f"offset_mm has {len(self.offset_mm)} values; {self.traits} traits take {1 + 3 * self.traits}"
             )
-        if not self.range_mm[0] < self.range_mm[1]:
-            raise ValueError(f"range_mm {self.range_mm} is not a low and a higher high")
+        for name in ("range_mm", "code_level_range_mm"):
+            bounds = getattr(self, name)
+            if bounds is not None and not bounds[0] <= bounds[1]:
+                raise ValueError(f"{name} {bounds} is not a low and a higher high")
 
 
 class Normaliser(Struct):

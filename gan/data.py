@@ -3,8 +3,9 @@
 Each participant's recording is cleaned by gazeexport.core.hoppe (blink-aware: 50-500 ms Blink
 runs are blinks, x/y/pupil interpolated across them and across losses). Windows of
 ``length`` samples (rows, 60 Hz) every ``stride`` rows are kept when they hold no loss
-longer than ``MAX_BRIDGED_S`` (short tracker dropouts stay bridged, longer ones exclude the
-window), or, with ``strict=True``, the seed paper's filter: no raw sample with gaze outside
+longer than a span rule's ``max_bridged_s`` (default ``MAX_BRIDGED_S``: short tracker dropouts stay
+bridged, longer ones exclude the window; ``WELL_TRACKED`` = 0: no loss at all, only the 50-500 ms
+blinks bridged), or, with ``strict=True``, the seed paper's filter: no raw sample with gaze outside
 [0, 1] or a zero pupil.
 
 Features per frame: x, y (device space), pupil (mm), blink (0/1); the paper model sees them
@@ -26,6 +27,7 @@ from gazeexport.core.runs import runs
 from .labels import file_bins_to_ocean, joint_class
 
 MAX_BRIDGED_S = 0.2
+WELL_TRACKED = 0.0  # the span rule of well-tracked data: a loss of any length ends a span
 
 
 @dataclass
@@ -33,8 +35,22 @@ class Recording:
     participant: int
     bins: tuple[int, ...]  # O, C, E, A, N bins 0..2
     features: np.ndarray  # (N, 4) x, y, pupil_mm, blink
-    excluded: np.ndarray  # (N,) bool: a window holding such a sample is dropped
+    excluded: np.ndarray  # (N,) bool: a sample of a loss longer than MAX_BRIDGED_S (a window holding one is dropped)
     strict_excluded: np.ndarray  # (N,) bool: the paper's filter
+    lost: np.ndarray  # (N,) bool: a sample of a tracker loss bridged by interpolation (not a blink)
+
+    def excluded_by(self, max_bridged_s: float) -> np.ndarray:
+        """(N,) bool: the samples of losses longer than ``max_bridged_s`` (0: every lost sample)."""
+        return long_losses(self.lost, max_bridged_s)
+
+
+def long_losses(lost: np.ndarray, max_bridged_s: float) -> np.ndarray:
+    """(N,) bool: the samples of the runs of ``lost`` longer than ``max_bridged_s`` seconds at 60 Hz."""
+    result = np.zeros(len(lost), bool)
+    for first, stop in zip(*runs(lost)):
+        if stop - first > max_bridged_s * RATE_HZ:
+            result[first:stop] = True
+    return result
 
 
 @dataclass
@@ -77,22 +93,28 @@ def load_recordings(root: Path) -> tuple[list[Recording], DataSummary]:
             continue
         track, report = read_participant(root, participant)  # broken files (e.g. unequal rows) are an error
         features = np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1)
-        long_loss = np.zeros(len(track), bool)
-        for first, stop in zip(*runs(report.lost)):
-            if stop - first > MAX_BRIDGED_S * RATE_HZ:
-                long_loss[first:stop] = True
-        recordings.append(Recording(participant, bins[participant], features, long_loss, report.strict_invalid))
+        long_loss = long_losses(report.lost, MAX_BRIDGED_S)
+        recordings.append(
+            Recording(participant, bins[participant], features, long_loss, report.strict_invalid, report.lost)
+        )
         summary.used.append(participant)
     if not recordings:
         raise InputError(f"no usable participant in {root}")
     return recordings, summary
 
 
-def make_windows(recordings: list[Recording], length: int = 300, stride: int = 60, strict: bool = False):
-    """(W, length, 4) raw feature windows, (W, 5) bins and (W,) participant of each window."""
+def make_windows(
+    recordings: list[Recording],
+    length: int = 300,
+    stride: int = 60,
+    strict: bool = False,
+    max_bridged_s: float = MAX_BRIDGED_S,
+):
+    """(W, length, 4) raw feature windows, (W, 5) bins and (W,) participant of each window; a window
+    holds no loss longer than ``max_bridged_s`` (or, ``strict``, passes the paper's filter)."""
     windows, bins, owners = [], [], []
     for recording in recordings:
-        excluded = recording.strict_excluded if strict else recording.excluded
+        excluded = recording.strict_excluded if strict else recording.excluded_by(max_bridged_s)
         bad = np.concatenate([[0], np.cumsum(excluded)])
         for start in range(0, len(recording.features) - length + 1, stride):
             if bad[start + length] == bad[start]:

@@ -8,10 +8,11 @@ y as 2v - 1. ``fit_pupil`` fits the slow pupil level (gan.scanpath.Segment.slow_
 ``PUPIL_STEP`` frames) as the label's mean (a least-squares intercept plus one term per trait and
 bin, ridge ``RIDGE``: the same additive form as the label embedding, so every code has a level)
 plus a stationary AR(1) deviation: its spread, and its time constant from the correlation of
-deviations ``PUPIL_LAG_STEPS`` x ``PUPIL_STEP`` frames (2 s) apart; and the levels' range, which
-rendered pupils stay within. A per-event pupil drawn by an
-autoregressive event model drifted away from its code's level (by 0.6-0.9 mm in most codes:
-near-unit autocorrelation amplifies a tiny bias), so the pupil is its own process.
+deviations ``PUPIL_LAG_STEPS`` x ``PUPIL_STEP`` frames (2 s) apart; the levels' range, which
+rendered pupils stay within; and the range of the mean levels of the codes the data holds, to which
+a code the data never saw is held (its additive level could otherwise leave what any person showed).
+A per-event pupil drawn by an autoregressive event model drifted away from its code's level (by
+0.6-0.9 mm in most codes: near-unit autocorrelation amplifies a tiny bias), so the pupil is its own process.
 """
 
 from __future__ import annotations
@@ -81,7 +82,12 @@ def fit_pupil(parts: list[scanpath.Segment], condition: str) -> dict:
         "range_mm": [round(float(level.min()), 4), round(float(level.max()), 4)],
         "level_sd_mm": round(float(deviation.std()), 6),
         "level_tau_s": round(-lag_s / np.log(correlation), 4),
+        "code_level_range_mm": [round(float(v), 4) for v in _range(bin_design(np.unique(label), traits) @ offset)],
     }
+
+
+def _range(values: np.ndarray) -> tuple[float, float]:
+    return float(values.min()), float(values.max())
 
 
 @dataclass
@@ -91,6 +97,7 @@ class Prepared:
     segments: list[scanpath.Segment]
     sequences: np.ndarray  # (N, length, 3) raw events
     bins: np.ndarray  # (N, 5) bins of each sequence
+    owners: np.ndarray  # (N,) participant of each sequence
     windows: np.ndarray  # (W, 300, 4) blink-aware windows
     window_bins: np.ndarray  # (W, 5)
 
@@ -104,10 +111,10 @@ def prepare(data: Path, length: int, stride: int, log=print) -> Prepared:
     for line in summary.lines():
         log(line)
     parts = scanpath.segments(recordings)
-    sequences, bins, _ = scanpath.sequences(parts, length, stride)
+    sequences, bins, owners = scanpath.sequences(parts, length, stride)
     windows, window_bins, _ = make_windows(recordings)
     summary.windows = len(windows)
-    return Prepared(recordings, summary, parts, sequences, bins, windows, window_bins)
+    return Prepared(recordings, summary, parts, sequences, bins, owners, windows, window_bins)
 
 
 def training_set(data: Path, condition: str, steps: int, length: int, stride: int, log=print):

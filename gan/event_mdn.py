@@ -7,6 +7,14 @@ two dense layers of ``HIDDEN`` (LeakyReLU 0.2) -> a mixture of ``COMPONENTS`` Ga
 diagonal covariance over the 3 channels (weights, means, log standard deviations). Trained
 by maximum likelihood (Bishop 1994), Adam 1e-3, so it needs no discriminator and cannot
 collapse onto a few modes the way a GAN can.
+
+Early stopping: the well-tracked spans hold about 8,000 events from about 30 people, and the label of
+a joint code is close to naming a person, so the network soon learns those people's scanpaths rather
+than personality (measured on 6 held-out participants: 1.58 nats per event after 250 steps, 2.15
+after 1,000, 6.6 after 3,000, while the training events' likelihood kept rising). So ``HELD_OUT`` of
+the participants (at least one; none when there are fewer than two) are held out, their events'
+likelihood is measured every ``CHECK_EVERY`` steps, the weights of the best check are kept, and training
+ends ``PATIENCE`` checks after the best one.
 """
 
 from __future__ import annotations
@@ -28,6 +36,9 @@ HIDDEN = 256
 COMPONENTS = 10
 ORDER = 4  # events of context
 FEATURES = 3  # log duration, x, y
+HELD_OUT = 0.15  # share of the participants whose events choose the training step
+CHECK_EVERY = 50
+PATIENCE = 40
 
 
 class EventMDN(nn.Module):
@@ -57,6 +68,36 @@ def negative_log_likelihood(model: EventMDN, context, labels, target) -> torch.T
 
 
 @dataclass
+class _Best:
+    """The best held-out check so far: its negative log-likelihood, step and a copy of the weights."""
+
+    nll: float = float("inf")
+    step: int = 0
+    weights: dict | None = None
+
+    def offer(self, nll: float, step: int, model: nn.Module) -> None:
+        if nll < self.nll:
+            self.nll, self.step = nll, step
+            self.weights = {k: v.detach().clone() for k, v in model.state_dict().items()}
+
+
+def _held_out_split(owners: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Row indices of the training events and of the held-out participants' events (module docstring)."""
+    participants = rng.permutation(np.unique(owners))
+    if len(participants) < 2:
+        return np.arange(len(owners)), np.zeros(0, int)
+    held = np.isin(owners, participants[: max(1, int(round(HELD_OUT * len(participants))))])
+    return np.flatnonzero(~held), np.flatnonzero(held)
+
+
+def _nll(model: EventMDN, encoded: torch.Tensor, labels: torch.Tensor, rows: np.ndarray) -> float:
+    """Mean negative log-likelihood (nats per event) of the events at ``rows``."""
+    index = torch.from_numpy(rows)
+    with torch.no_grad():
+        return negative_log_likelihood(model, encoded[index, :ORDER], labels[index], encoded[index, ORDER]).item()
+
+
+@dataclass
 class MDNTrainConfig:
     condition: str = "joint"
     steps: int = 20000
@@ -73,19 +114,27 @@ def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = Tr
     torch.use_deterministic_algorithms(True)
     rng = np.random.default_rng(config.seed)
     log(f"{len(encoded)} events with {ORDER} events of context from {len(prepared.segments)} segments")
+    train_rows, held_rows = _held_out_split(prepared.owners, rng)
     model = EventMDN(config.condition)
     optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
+    best = _Best()
     bar = tqdm(range(config.steps), desc=f"event MDN {config.condition}", disable=not progress, leave=False)
     for step in bar:
-        batch = torch.from_numpy(rng.integers(len(encoded), size=config.batch))
+        batch = torch.from_numpy(rng.choice(train_rows, size=config.batch))
         loss = negative_log_likelihood(model, encoded[batch, :ORDER], labels[batch], encoded[batch, ORDER])
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()
         if step % 50 == 0:
             bar.set_postfix(nll=f"{loss.item():.3f}")
-    with torch.no_grad():
-        full = negative_log_likelihood(model, encoded[:, :ORDER], labels, encoded[:, ORDER]).item()
+        if len(held_rows) and ((step + 1) % CHECK_EVERY == 0 or step + 1 == config.steps):
+            best.offer(_nll(model, encoded, labels, held_rows), step + 1, model)
+            if step + 1 - best.step >= PATIENCE * CHECK_EVERY:
+                break
+    if best.weights is not None:
+        model.load_state_dict(best.weights)
+        log(f"kept the weights of step {best.step}: {best.nll:.3f} nats per event on held-out participants")
+    full = _nll(model, encoded, labels, np.arange(len(encoded)))
     architecture = {
         "model": "event-mdn",
         "condition": config.condition,
@@ -96,8 +145,11 @@ def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = Tr
     }
     meta = checkpoint_meta(prepared, architecture, scale, config.condition, asdict(config))
     meta["training_nll"] = round(full, 5)
+    if best.weights is not None:
+        held = len(np.unique(prepared.owners[held_rows]))
+        meta["held_out"] = {"nll": round(best.nll, 5), "step": best.step, "participants": held}
     Path(out).mkdir(parents=True, exist_ok=True)
     stem = Path(out) / config.condition
     save_checkpoint(stem, {k: v.detach().numpy() for k, v in model.state_dict().items()}, meta)
-    log(f"steps {config.steps}: negative log-likelihood {full:.3f} nats per event; saved {stem}.safetensors")
+    log(f"steps {step + 1}: negative log-likelihood {full:.3f} nats per event; saved {stem}.safetensors")
     return stem

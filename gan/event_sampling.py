@@ -43,8 +43,11 @@ def bin_design(labels: np.ndarray, traits: int) -> np.ndarray:
 
 
 def pupil_offset(pupil: dict, label: int) -> float:
-    """The label's mean slow pupil level (mm) under the checkpoint's additive fit (gan.event_data.fit_pupil)."""
-    return float(bin_design(np.array([label]), pupil["traits"])[0] @ np.array(pupil["offset_mm"]))
+    """The label's mean slow pupil level (mm) under the checkpoint's additive fit (gan.event_data.fit_pupil),
+    held to the trained codes' levels where the checkpoint records them."""
+    level = float(bin_design(np.array([label]), pupil["traits"])[0] @ np.array(pupil["offset_mm"]))
+    bounds = pupil.get("code_level_range_mm")
+    return float(np.clip(level, *bounds)) if bounds else level
 
 
 def decode(channels: np.ndarray, scale: dict) -> np.ndarray:

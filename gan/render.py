@@ -19,13 +19,17 @@ next landing point; s_{i+1} = s_i + d_i + D_i.
 - Pupil (mm): the label's slow level (gan.event_data.fit_pupil) plus its stationary AR(1)
   deviation (the fitted spread and time constant) through the same 1 s mean the fit saw, plus
   the hippus (Gaussian noise with the recordings' amplitude spectrum, its scale varying with a
-  ``HIPPUS_SCALE_S`` time constant as gan.scanpath.hippus_fit fitted it), reflected into the
+  gan.noise.HIPPUS_SCALE_S time constant as gan.scanpath.hippus_fit fitted it), reflected into the
   recordings' range of slow levels (clipping left the pupil flat at a bound for seconds), then
   no per-frame change over ``PUPIL_MAX_STEP_MM`` (about 5 mm/s, the light reflex's fastest
   constriction).
 - Blinks: the renewal model's flags (gan.blinks), each moved onto a saccade of over
   ``gan.scanpath.COUPLED_SHIFT_DEG`` starting within ``COUPLE_WINDOW_S`` with the fitted
-  coupling probability (blinks accompany large gaze shifts).
+  coupling probability (blinks accompany large gaze shifts); then each run ends
+  gazeexport.core.blink.covered_after_s() (49 ms, 3 frames) earlier, keeping at least one frame: the
+  drawn durations are the recordings' Blink runs, the time the tracker could not see the pupil, and
+  the exported lids keep the pupil covered that long after a flagged run ends, so a played blink
+  covers the pupil as long as a recorded one did.
 - Loops (``loop=True``): the last frame equals the first, and the frame before it leads into
   it as any frame leads into the next: the event under the last frame is the first event again
   at the same phase (the fixation durations in between scaled to fit), its drift repeats the
@@ -37,10 +41,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from gazeexport.core.blink import CLOSE_S, LEAD_S, OPEN_S
+from gazeexport.core.blink import CLOSE_S, LEAD_S, OPEN_S, covered_after_s
 from gazeexport.core.gaze import angles_to_device, angles_to_directions, device_to_angles
 from gazeexport.core.runs import runs
 
+from . import noise
 from .blinks import REFRACTORY_S
 from .events import SACCADE_DEG_S, step_speed
 from .scanpath import COUPLED_SHIFT_DEG, PUPIL_LEVEL_S, RATE_HZ
@@ -52,7 +57,6 @@ PUPIL_MAX_STEP_MM = 0.1
 COUPLE_WINDOW_S = 0.5
 LOOP_BLEND_S = 2.0
 ACTIVITY_S = 5.0
-HIPPUS_SCALE_S = 2.0  # time constant of the hippus's scale (calm and lively stretches)
 LEVEL_MEAN_FRAMES = int(PUPIL_LEVEL_S * RATE_HZ) | 1  # 61: the slow level's running mean, as fitted
 
 
@@ -66,21 +70,6 @@ def _amplitudes(yaw: np.ndarray, pitch: np.ndarray) -> np.ndarray:
     """(n - 1,) angles (deg) between consecutive landing points."""
     d = angles_to_directions(yaw, pitch)
     return np.degrees(np.arccos(np.clip(np.sum(d[1:] * d[:-1], axis=-1), -1.0, 1.0)))
-
-
-def _ar1(phi: float, innovations: np.ndarray) -> np.ndarray:
-    out, value = np.empty(len(innovations)), 0.0
-    for k, e in enumerate(innovations.tolist()):
-        value = phi * value + e
-        out[k] = value
-    return out
-
-
-def slow_noise(time_constant_s: float, spread: float, count: int, rng: np.random.Generator) -> np.ndarray:
-    """(count,) a stationary AR(1) process at 60 Hz with that time constant (s) and standard deviation."""
-    phi = float(np.exp(-1.0 / (time_constant_s * RATE_HZ)))
-    series = _ar1(phi, rng.standard_normal(count) * spread * np.sqrt(1 - phi * phi))
-    return series + rng.standard_normal() * spread * phi ** np.arange(1, count + 1)  # started from its stationary law
 
 
 def _rate_limit(values: np.ndarray, step: float) -> np.ndarray:
@@ -122,13 +111,13 @@ def _drift(motion: dict, count: int, rng: np.random.Generator) -> np.ndarray:
     """(count, 2) in-fixation gaze velocity (deg/frame, yaw and pitch)."""
     spread = motion["drift_activity_log_sd"]
     # mean 1, so the pooled residuals keep their scale on average
-    gain = np.exp(slow_noise(ACTIVITY_S, spread, count, rng) - spread * spread / 2)
+    gain = np.exp(noise.slow_noise(ACTIVITY_S, spread, count, rng) - spread * spread / 2)
     columns = []
     for axis in ("yaw", "pitch"):
         fit = motion[f"drift_{axis}"]
         table = np.array(fit["residual_quantiles"])
         innovations = np.interp(rng.random(count), np.linspace(0.0, 1.0, len(table)), table)
-        columns.append(_ar1(fit["phi"], innovations * gain))
+        columns.append(noise.ar1_filter(fit["phi"], innovations * gain))
     return np.stack(columns, axis=1)
 
 
@@ -164,28 +153,14 @@ def render_gaze(
     return gaze[-offset:]
 
 
-def spectral_noise(amplitude: np.ndarray, std: float, frames: int, rng: np.random.Generator) -> np.ndarray:
-    """(frames,) stationary Gaussian noise with the amplitude spectrum ``amplitude`` (over frequencies
-    0 .. 30 Hz, any scale) and standard deviation ``std``: white noise shaped in the frequency domain.
-    The result is periodic over the clip, so a looping clip's hippus wraps without a seam."""
-    length = max(frames, 2)
-    spectrum = np.fft.rfft(rng.standard_normal(length))
-    gain = np.interp(np.fft.rfftfreq(length), np.linspace(0.0, 0.5, len(amplitude)), amplitude)
-    gain[0] = 0.0  # no offset: the slow level carries the mean
-    power = (gain[0] ** 2 + 2 * np.sum(gain[1:] ** 2) - (gain[-1] ** 2 if length % 2 == 0 else 0)) / length
-    shaped = np.fft.irfft(spectrum * gain, length)
-    return (shaped * std / np.sqrt(power) if power > 0 else np.zeros(length))[:frames]
-
-
 def render_pupil(pupil: dict, motion: dict, frames: int, rng: np.random.Generator, loop: bool = False) -> np.ndarray:
     """(frames,) pupil diameter (mm): slow level plus hippus, rate-limited (module docstring).
     ``pupil``: gan.event_data.fit_pupil's fit with the label's ``level_mm``."""
     pad = LEVEL_MEAN_FRAMES  # the level is a 1 s mean of the pupil: smooth the AR(1) alike, away from the ends
-    slow = slow_noise(pupil["level_tau_s"], pupil["level_sd_mm"], frames + 2 * pad, rng)
+    slow = noise.slow_noise(pupil["level_tau_s"], pupil["level_sd_mm"], frames + 2 * pad, rng)
     slow = running_mean(slow, LEVEL_MEAN_FRAMES)[pad : pad + frames]
     fit = motion["hippus"]
-    scale = np.exp(slow_noise(HIPPUS_SCALE_S, fit["log_scale_sd"], frames, rng))
-    hippus = spectral_noise(np.array(fit["amplitude"]), fit["std_mm"], frames, rng) * scale
+    hippus = noise.hippus(np.array(fit["amplitude"]), fit["std_mm"], fit["log_scale_sd"], frames, rng)
     diameter = reflect(pupil["level_mm"] + slow + hippus, *pupil["range_mm"])
     if loop:
         blend = np.clip((np.arange(frames) - (frames - 1 - LOOP_BLEND_S * RATE_HZ)) / (LOOP_BLEND_S * RATE_HZ), 0, 1)
@@ -223,6 +198,14 @@ def couple_blinks(
     return out
 
 
+def shorten_blinks(flags: np.ndarray, frames: int) -> np.ndarray:
+    """Flags with each blink run ended ``frames`` earlier, at least one frame kept."""
+    out = np.zeros_like(flags)
+    for onset, end in zip(*runs(flags > 0)):
+        out[onset : max(onset + 1, end - frames)] = 1
+    return out
+
+
 def reflect(values: np.ndarray, low: float = 0.0, high: float = 1.0) -> np.ndarray:
     """Values folded back into [low, high] at its ends: a process that reaches a bound bounces off it
     instead of sticking to it, as clipping would (gaze at the view's edges, the pupil at its range)."""
@@ -251,6 +234,7 @@ def render(
     gaze = render_gaze(events, motion, frames, rng, loop)
     diameter = render_pupil(pupil, motion, frames, rng, loop)
     blink = couple_blinks(flags, gaze[:, 0], gaze[:, 1], motion["blink_coupling"]["probability"], rng)
+    blink = shorten_blinks(blink, int(round(covered_after_s() * RATE_HZ)))
     x, y = angles_to_device(gaze[:, 0], gaze[:, 1])
     out = np.stack([reflect(x), reflect(y), diameter, blink.astype(np.float64)], axis=1)
     if loop:

@@ -51,6 +51,13 @@ class Model:
         return self.meta["architecture"]["model"] in EVENT_MODELS
 
     @property
+    def tracks_are_clean(self) -> bool:
+        """Whether the model's tracks are already what a viewer sees (the event model renders them so: no
+        tracker spikes, its fitted drift), so an export animates them as they are; the paper model's tracks
+        jitter like a tracker's and get the animation's saccade-preserving clean-up."""
+        return self.is_event_model
+
+    @property
     def class_windows(self) -> dict[int, int]:
         return {int(k): v for k, v in self.meta["data"]["class_windows"].items()}
 
@@ -100,6 +107,22 @@ def load_named(choice: str | Path | None, name: str, code: str) -> Model:
 class Sampled:
     track: GazeTrack  # 60 Hz, time from 0
     condition: Condition  # the model, label and full code that made it
+    unseen_note: str | None = None  # one line when the joint code is none of the data's codes
+    clean: bool = False  # Model.tracks_are_clean of the model that made it
+
+
+def unseen_note(model: Model, label: int, code: str) -> str | None:
+    """One line saying how a joint model treats ``code`` when it is none of the codes it was trained on,
+    else None."""
+    if model.name != "joint" or label in model.class_windows:
+        return None
+    held = model.meta["blinks"].get("rate_range_per_min")
+    line = f"{code} is none of the {len(model.class_windows)} codes the model was trained on: composed from its bins"
+    if held:
+        line += (
+            f"; its blink rate and pupil level are held to those codes' range ({held[0]:.0f}-{held[1]:.0f} blinks/min)"
+        )
+    return line
 
 
 def sample_code(
@@ -113,7 +136,8 @@ def sample_code(
     joint = load_named(model, "joint", given) if sum(b is not None for b in bins) != 1 else None
     condition = choose_condition(bins, joint.class_windows if joint else {}, np.random.default_rng(seed))
     chosen = joint or load_named(model, condition.model, condition.code)
-    return Sampled(sample(chosen, condition.label, duration_s, seed, loop), condition)
+    track = sample(chosen, condition.label, duration_s, seed, loop)
+    return Sampled(track, condition, unseen_note(chosen, condition.label, condition.code), chosen.tracks_are_clean)
 
 
 def sample(model: Model, label: int, duration_s: float, seed: int, loop: bool = False) -> GazeTrack:

@@ -1,7 +1,10 @@
 """Scanpaths: the recordings as sequences of fixations, and the in-event motion the renderer needs.
 
 Everything is measured on the animation view (gan.view) of the cleaned recordings (gan.data),
-cut into segments at losses too long to bridge (each segment at least ``MIN_SEGMENT_S``):
+cut into segments at every tracker loss (the span rule ``SPAN_RULE_S``, gan.data.WELL_TRACKED: a loss
+ends a segment and is never bridged, since a bridged loss is a straight line the eye never drew and
+losses cluster where the eyes move fast or far; only the data's 50-500 ms blinks are bridged), each
+segment at least ``MIN_SEGMENT_S``:
 
 - Detector (the one gan.events uses, at 60 Hz): a step faster than ``SACCADE_DEG_S`` (angle
   between consecutive gaze rays) belongs to a saccade; a saccade runs from the frame before its
@@ -31,10 +34,13 @@ import numpy as np
 from gazeexport.core.gaze import device_to_angles
 from gazeexport.core.runs import runs
 
+from . import noise, rich_features
+from .data import WELL_TRACKED
 from .events import RATE_HZ, SACCADE_DEG_S, gaze_directions, row_runs, step_speed
-from .view import animation_view, running_mean
+from .view import MEDIAN_FRAMES, PUPIL_MEAN_FRAMES, animation_view, running_mean, running_median
 
-MIN_SEGMENT_S = 10.0
+SPAN_RULE_S = WELL_TRACKED
+MIN_SEGMENT_S = 5.0
 PUPIL_LEVEL_S = 1.0
 ACTIVITY_CHUNK = 300  # frames of one stretch whose drift scale is measured
 COUPLED_SHIFT_DEG = 5.0
@@ -42,6 +48,9 @@ QUANTILES = 201
 SPECTRUM_FRAMES = 128  # frames per chunk of the hippus spectrum (2.1 s, 0.47 Hz resolution)
 BLINK_MARGIN = 15  # frames around a blink whose pupil the hippus fit leaves out
 HIPPUS_PROBE = 200_000  # samples of the scale mixture the hippus fit calibrates on
+CALIBRATION_ROUNDS = 4
+PULSE_SD_STEP = 0.05
+CALIBRATION_FRAMES = 36_000  # 10 min of simulated hippus per round
 
 
 @dataclass(frozen=True)
@@ -70,11 +79,12 @@ def fixation_spans(frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return fast.end[:-1], fast.first[1:]
 
 
-def segments(recordings) -> list[Segment]:
-    """The recordings (gan.data.Recording) cut at long losses, in the animation view, with their fixations."""
+def segments(recordings, max_bridged_s: float = SPAN_RULE_S) -> list[Segment]:
+    """The recordings (gan.data.Recording) cut at every loss longer than ``max_bridged_s``, in the animation
+    view, with their fixations."""
     result = []
     for recording in recordings:
-        starts, stops = runs(~recording.excluded)
+        starts, stops = runs(~recording.excluded_by(max_bridged_s))
         for first, stop in zip(starts, stops):
             if stop - first < MIN_SEGMENT_S * RATE_HZ:
                 continue
@@ -113,7 +123,7 @@ def _ar1(series: list[np.ndarray]) -> tuple[float, np.ndarray]:
     return phi, current - phi * previous
 
 
-def hippus_fit(residuals: list[np.ndarray], near_blinks: list[np.ndarray]) -> dict:
+def hippus_fit(residuals: list[np.ndarray], near_blinks: list[np.ndarray], pulses_per_min: float = np.inf) -> dict:
     """The pupil's fluctuation around its slow level, from the chunks of ``SPECTRUM_FRAMES`` with no
     frame within ``BLINK_MARGIN`` of a blink (lids disturb the measured diameter): the amplitude
     spectrum (square root of the mean Hann-windowed periodogram, peak 1), and a Gaussian scale
@@ -122,8 +132,11 @@ def hippus_fit(residuals: list[np.ndarray], near_blinks: list[np.ndarray]) -> di
     of ``std_mm`` times exp(a), a a slow process of spread ``log_scale_sd``, both chosen so the
     mixture has the recordings' plain and robust spreads. (One Gaussian with the plain spread moved
     the pupil 2.3 times more from frame to frame than the recordings do; with the robust one, its
-    large steps were missing.)"""
-    window = np.hanning(SPECTRUM_FRAMES)
+    large steps were missing.) Spectrum and spread are then calibrated through the view
+    (``_through_the_view``), and the scale mixture's spread is lowered until the rendered hippus pulses
+    (gan.rich_features.pulses: a swell or dip of 0.5 mm and back within half a second) no more often
+    than ``pulses_per_min``, the recordings' rate: the plain spread's tails come mostly from the
+    recordings' slow light responses, which a symmetric scale mixture turns into pulses."""
     chunks = [
         r[k : k + SPECTRUM_FRAMES]
         for r, near in zip(residuals, near_blinks)
@@ -132,7 +145,7 @@ def hippus_fit(residuals: list[np.ndarray], near_blinks: list[np.ndarray]) -> di
     ]
     if not chunks:
         return {"amplitude": np.ones(SPECTRUM_FRAMES // 2 + 1).tolist(), "std_mm": 0.0, "log_scale_sd": 0.0}
-    power = np.mean([np.abs(np.fft.rfft((c - c.mean()) * window)) ** 2 for c in chunks], axis=0)
+    power = _periodogram(np.array(chunks))
     values = np.concatenate(chunks)
     robust = _robust_spread(values)
     ratio = float(values.std()) / max(robust, 1e-12)
@@ -140,12 +153,47 @@ def hippus_fit(residuals: list[np.ndarray], near_blinks: list[np.ndarray]) -> di
     grid = np.linspace(0.0, 2.0, 101)  # candidate log_scale_sd: the mixture's plain / robust spread grows with it
     mixtures = [probe[0] * np.exp(sd * probe[1]) for sd in grid]
     sd = float(grid[np.argmin([abs(m.std() / _robust_spread(m) - ratio) for m in mixtures])])
-    base = robust / _robust_spread(probe[0] * np.exp(sd * probe[1]))
-    return {
-        "amplitude": np.sqrt(power / max(power.max(), 1e-300)).round(8).tolist(),
-        "std_mm": round(base, 6),
-        "log_scale_sd": round(sd, 4),
-    }
+    start = np.sqrt(power / max(power.max(), 1e-300))
+    for candidate in np.arange(sd, -PULSE_SD_STEP / 2, -PULSE_SD_STEP):
+        candidate = max(float(candidate), 0.0)
+        base = robust / _robust_spread(probe[0] * np.exp(candidate * probe[1]))
+        amplitude, base, pulse_rate = _through_the_view(start, base, candidate, power, robust)
+        if pulse_rate <= pulses_per_min:
+            break
+    return {"amplitude": amplitude.round(8).tolist(), "std_mm": round(base, 6), "log_scale_sd": round(candidate, 4)}
+
+
+def _periodogram(chunks: np.ndarray) -> np.ndarray:
+    """Mean Hann-windowed power spectrum of (n, SPECTRUM_FRAMES) chunks, each mean-removed."""
+    window = np.hanning(chunks.shape[1])
+    return np.mean(np.abs(np.fft.rfft((chunks - chunks.mean(axis=1, keepdims=True)) * window, axis=1)) ** 2, axis=0)
+
+
+def _through_the_view(amplitude, std: float, log_scale_sd: float, power: np.ndarray, robust: float):
+    """Amplitude spectrum and spread for the renderer such that its hippus, seen through the animation view
+    and measured as the fit measures the recordings (around a ``PUPIL_LEVEL_S`` mean, in chunks), has the
+    recordings' spectrum ``power`` and robust spread ``robust``: the recordings were fitted in the view, so
+    rendering the fit as it stands would pass it through the view's smoothing twice (measured: the rendered
+    pupil had a third of the recordings' power above 3 Hz). Fixed-point rounds on a 10 min simulation;
+    returns the amplitude, the spread and the simulated pulses per minute."""
+    rng = np.random.default_rng(0)
+    target = power / max(power.sum(), 1e-300)
+    start = amplitude.copy()
+    level = int(PUPIL_LEVEL_S * RATE_HZ) | 1
+    for _ in range(CALIBRATION_ROUNDS):
+        made = noise.hippus(amplitude, std, log_scale_sd, CALIBRATION_FRAMES, rng)
+        viewed = running_mean(running_median(made, MEDIAN_FRAMES), PUPIL_MEAN_FRAMES)
+        residual = viewed - running_mean(viewed, level)
+        chunks = residual[: len(residual) // SPECTRUM_FRAMES * SPECTRUM_FRAMES].reshape(-1, SPECTRUM_FRAMES)
+        simulated = _periodogram(chunks)
+        if not (simulated.sum() > 0 and _robust_spread(chunks.ravel()) > 0):
+            break  # nothing left to shape (a pupil that never moves)
+        gain = np.sqrt(target / np.maximum(simulated / simulated.sum(), 1e-300))
+        amplitude = np.clip(amplitude * gain, start * 0.1, start * 10.0)
+        amplitude /= max(amplitude.max(), 1e-300)
+        std *= robust / max(_robust_spread(chunks.ravel()), 1e-12)
+    minutes = CALIBRATION_FRAMES / RATE_HZ / 60
+    return amplitude, std, rich_features.pulses(viewed) / minutes
 
 
 def _robust_spread(values: np.ndarray) -> float:
@@ -157,6 +205,7 @@ def fit_motion(parts: list[Segment]) -> dict:
     """The renderer's in-event motion fitted to the segments (module docstring); JSON-ready."""
     drift = {"yaw": [], "pitch": []}
     residuals, near_blinks, shifts, chance, activity = [], [], [], [], []
+    pulses, pulse_frames = 0, 0
     for segment in parts:
         frames = segment.frames
         yaw, pitch = device_to_angles(frames[:, 0], frames[:, 1])
@@ -175,6 +224,9 @@ def fit_motion(parts: list[Segment]) -> dict:
             if counted[chunk].sum() > ACTIVITY_CHUNK // 4 and speed2[chunk][counted[chunk]].mean() > 0:
                 activity.append(0.5 * np.log(speed2[chunk][counted[chunk]].mean()))
         residuals.append(frames[:, 2] - segment.slow_pupil())
+        away = ~near_blink(blink, int(rich_features.PULSE_S * RATE_HZ))
+        pulses += rich_features.pulses(frames[:, 2], away)
+        pulse_frames += int(away.sum())
         near_blinks.append(near_blink(blink, BLINK_MARGIN))
         starts, stops = runs(blink)
         inside = (starts > 0) & (stops < len(frames))
@@ -189,7 +241,8 @@ def fit_motion(parts: list[Segment]) -> dict:
         phi, residual = _ar1(series)
         motion[f"drift_{axis}"] = {"phi": round(phi, 6), "residual_quantiles": _quantiles(residual)}
     motion["drift_activity_log_sd"] = round(float(np.std(activity)) if len(activity) > 1 else 0.0, 6)
-    motion["hippus"] = hippus_fit(residuals, near_blinks)
+    pulse_rate = pulses / max(pulse_frames / RATE_HZ / 60, 1e-9)
+    motion["hippus"] = hippus_fit(residuals, near_blinks, pulse_rate)
     coupled = float(np.mean(np.array(shifts) > COUPLED_SHIFT_DEG)) if shifts else 0.0
     by_chance = float(np.mean(np.array(chance) > COUPLED_SHIFT_DEG)) if chance else 0.0
     motion["blink_coupling"] = {

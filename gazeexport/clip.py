@@ -4,7 +4,8 @@ Reads our channel convention (README, "Conventions and choices"): the ``LeftEye`
 ``RightEye`` nodes' rotation channels (local to a head at rest, eyes looking along +Z) and the
 ``eyeBlink*`` and ``pupilDilate*`` morph weights. The gaze is the mean of the two eyes'
 directions, turned back into device space; the pupil is read on the reference head's scale
-(rigs.reference_head.PUPIL_MM); a frame is a blink while the lids are more than half closed.
+(rigs.reference_head.PUPIL_MM); a frame is a blink while the lids cover the pupil (closure at least
+gazeexport.core.blink.PUPIL_COVERED), the frames an eye tracker filming the character would flag.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gazeexport.core.blink import PUPIL_COVERED
 from gazeexport.core.errors import InputError
 from gazeexport.core.files import shown
 from gazeexport.core.gaze import angles_to_device
@@ -62,7 +64,11 @@ def _track(document: dict, buffers: list[bytes]) -> GazeTrack:
         [weights[f"pupilDilate{side}"] for side in ("Left", "Right")], axis=0
     )
     return GazeTrack(
-        times, np.clip(x, 0, 1), np.clip(y, 0, 1), np.clip(pupil, *PUPIL_RANGE_MM), (closure > 0.5).astype(np.uint8)
+        times,
+        np.clip(x, 0, 1),
+        np.clip(y, 0, 1),
+        np.clip(pupil, *PUPIL_RANGE_MM),
+        (closure >= PUPIL_COVERED - 1e-6).astype(np.uint8),
     )
 
 

@@ -11,7 +11,7 @@ retargeting stack for a character file.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -146,7 +146,15 @@ def sample(
     check_writable(list(paths.values()), outputs.force)
     sampled = sample_code(code, duration_s, seed, model, loop)
     log(f"sampling {duration_s:g} s of {sampled.condition.code} from the {sampled.condition.model} model (seed {seed})")
-    return _write(rig, paths, sampled.track, motion, character.flatten, outputs.force, log)
+    if sampled.unseen_note:
+        log(sampled.unseen_note)
+    return _write(rig, paths, sampled.track, _as_rendered(sampled, motion), character.flatten, outputs.force, log)
+
+
+def _as_rendered(sampled, motion: Motion) -> Motion:
+    """The motion options for a sampled track: a clean one (gan.sampling.Model.tracks_are_clean) is animated
+    as it is, without the clean-up filter meant for trackers' spikes and jitter."""
+    return replace(motion, smooth=False) if sampled.clean else motion
 
 
 def _label(code: str, seed: int) -> str:
@@ -293,7 +301,7 @@ def sample_files(
     rig = _load_rig(character, lambda line: None)
     paths = _paths(rig, character, Outputs(formats=formats), _label(code, seed), SAMPLE_DEFAULTS)
     sampled = sample_code(code, duration_s, seed, model, loop)
-    contents, _ = _contents(rig, paths, sampled.track, motion, character.flatten)
+    contents, _ = _contents(rig, paths, sampled.track, _as_rendered(sampled, motion), character.flatten)
     return sampled, {fmt: (path, contents[path]) for fmt, path in paths.items()}
 
 

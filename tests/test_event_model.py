@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from gan import render
+from gan import noise, render
 from gan.event_gan import EventGenerator
 from gan.event_mdn import COMPONENTS, ORDER, EventMDN
 from gan.event_sampling import NumpyEventGenerator, NumpyEventMDN, track
@@ -115,12 +115,12 @@ def test_renderer_physiological_bounds_and_determinism():
 
 def test_hippus_has_the_fitted_spread_and_spectrum():
     amplitude = np.where(np.arange(257) < 20, 1.0, 0.0)  # nothing above 20/256 x 30 Hz = 2.3 Hz
-    noise = render.spectral_noise(amplitude, 0.05, 60 * 600, np.random.default_rng(0))
-    assert noise.std() == pytest.approx(0.05, rel=0.03) and abs(noise.mean()) < 0.002
-    power = np.abs(np.fft.rfft(noise)) ** 2
-    frequency = np.fft.rfftfreq(len(noise), 1 / 60)
+    made = noise.spectral_noise(amplitude, 0.05, 60 * 600, np.random.default_rng(0))
+    assert made.std() == pytest.approx(0.05, rel=0.03) and abs(made.mean()) < 0.002
+    power = np.abs(np.fft.rfft(made)) ** 2
+    frequency = np.fft.rfftfreq(len(made), 1 / 60)
     assert power[frequency > 2.5].sum() < 1e-6 * power.sum()
-    np.testing.assert_array_equal(noise, render.spectral_noise(amplitude, 0.05, 60 * 600, np.random.default_rng(0)))
+    np.testing.assert_array_equal(made, noise.spectral_noise(amplitude, 0.05, 60 * 600, np.random.default_rng(0)))
 
 
 def test_blinks_move_onto_large_saccades():

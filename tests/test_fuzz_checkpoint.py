@@ -10,6 +10,7 @@ from __future__ import annotations
 import copy
 import json
 import os
+import re
 import shutil
 from collections import Counter
 
@@ -125,8 +126,8 @@ EDITS = {
 TEXTS = {
     "deep JSON": BASE.rstrip()[:-1] + ', "x": ' + "[" * 200 + "]" * 200 + "}",
     "5000-digit number": BASE.replace('"order": 4', '"order": ' + "7" * 5000),
-    "NaN literal": BASE.replace('"interval_shape": 0.5914', '"interval_shape": NaN'),
-    "1e400 (infinity)": BASE.replace('"interval_shape": 0.5914', '"interval_shape": 1e400'),
+    "NaN literal": re.sub(r'"interval_shape": [0-9.]+', '"interval_shape": NaN', BASE),
+    "1e400 (infinity)": re.sub(r'"interval_shape": [0-9.]+', '"interval_shape": 1e400', BASE),
     "not UTF-8": BASE.encode().replace(b'"condition": "joint"', b'"condition": "\xff"'),
     "truncated": BASE[: len(BASE) // 2],
 }

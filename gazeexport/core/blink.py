@@ -24,6 +24,16 @@ PUPIL_COVERED = 0.75
 straight ahead (7.2 deg below the centre): 24 - 43.6 * 0.75 = -8.7 deg."""
 
 
+def covered_after_s() -> float:
+    """Seconds the lids still cover the pupil (closure at least ``PUPIL_COVERED``) after a run of at least
+    ``CLOSE_S - LEAD_S`` ends: the opening ramp's time to fall to ``PUPIL_COVERED`` (49 ms)."""
+    low, high = 0.0, 1.0
+    for _ in range(60):  # smoothstep is increasing: bisect 1 - smoothstep(u) = PUPIL_COVERED
+        middle = (low + high) / 2
+        low, high = (middle, high) if 1.0 - _smoothstep(np.array(middle)) > PUPIL_COVERED else (low, middle)
+    return float(low * OPEN_S)
+
+
 def blink_runs(time: np.ndarray, blink: np.ndarray) -> np.ndarray:
     """(B, 2) start and end times (s) of each run of blink == 1."""
     starts, stops = runs(np.asarray(blink).astype(bool))

@@ -1,0 +1,139 @@
+"""The default model's data rules on small data made here: a loss ends a segment, unseen codes stay inside
+the trained codes, and the pupil does not pulse."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gan import blinks, render, rich_features, scanpath
+from gan.data import WELL_TRACKED, Recording, load_recordings, make_windows
+from gan.event_sampling import pupil_offset
+from gan.labels import JOINT_CLASSES, class_bins, joint_class
+from gan.sampling import load_named, sample, unseen_note
+from gan.view import animation_view
+from gazeexport.core.rates import RATE_HZ
+from helpers.tracks import make_hoppe
+
+
+def recording_with_losses(frames: int, losses: list[tuple[int, int]], seed: int = 0) -> Recording:
+    """A fixating recording (a new point every 30 frames) whose ``losses`` (first, stop) frames were bridged."""
+    rng = np.random.default_rng(seed)
+    features = np.zeros((frames, 4))
+    features[:, :2] = np.repeat(rng.uniform(0.3, 0.7, (frames // 30 + 1, 2)), 30, axis=0)[:frames]
+    features[:, 2] = 3.0
+    lost = np.zeros(frames, bool)
+    for first, stop in losses:
+        lost[first:stop] = True
+    excluded = lost.copy()  # not read by the rules under test
+    return Recording(0, (1, 1, 1, 1, 1), features, excluded, np.zeros(frames, bool), lost)
+
+
+def test_a_loss_of_any_length_ends_a_segment():
+    second = int(RATE_HZ)
+    recording = recording_with_losses(30 * second, [(12 * second, 12 * second + 2)])  # a 33 ms loss at 12 s
+    parts = scanpath.segments([recording])
+    assert [len(part.frames) for part in parts] == [12 * second, 30 * second - 12 * second - 2]
+    bridged = scanpath.segments([recording], max_bridged_s=0.2)  # the bridging rule keeps it whole
+    assert [len(part.frames) for part in bridged] == [30 * second]
+
+
+def test_a_stretch_shorter_than_a_segment_is_dropped():
+    second = int(RATE_HZ)
+    recording = recording_with_losses(20 * second, [(3 * second, 3 * second + 1), (16 * second, 16 * second + 1)])
+    lengths = [len(part.frames) for part in scanpath.segments([recording])]
+    assert lengths == [16 * second - 3 * second - 1]  # 0-3 s and 16-20 s are under MIN_SEGMENT_S
+
+
+def test_well_tracked_windows_hold_no_lost_sample():
+    recording = recording_with_losses(3000, [(700, 703), (2000, 2005)])
+    windows, _, _ = make_windows([recording], 300, 300, max_bridged_s=WELL_TRACKED)
+    bridged, _, _ = make_windows([recording], 300, 300)
+    assert len(bridged) == 10 and len(windows) == 8  # windows 2 (600-900) and 6 (1800-2100) hold a loss
+
+
+def test_blink_durations_come_from_blinks_clear_of_losses(tmp_path):
+    root = make_hoppe(tmp_path / "hoppe", {1: (1, 1, 1, 1, 1), 2: (3, 3, 3, 3, 3)}, samples=3000)
+    recordings, _ = load_recordings(root)
+    windows, bins, _ = make_windows(recordings)
+    fitted = blinks.fit(recordings, windows, bins, "joint")
+    histogram = np.array(fitted["durations_frames"])
+    assert np.flatnonzero(histogram).tolist() == [6]  # the data's 100 ms blinks; none next to the 1 s loss
+    # the blink inside the 1 s loss (600-660) is not counted; the others are more than CLEAR_OF_LOSS_S from it
+    assert histogram.sum() == 2 * (len(range(90, 2990, 180)) - 1)
+
+
+def test_a_joint_blink_rate_is_held_to_the_trained_codes_range():
+    model = {"interval_shape": 1.0, "durations_frames": [0, 1], "log_rate": [np.log(30.0)] + [0.0] * 15}
+    model["log_rate"][1 + 3 * 4 + 2] = np.log(4.0)  # N high quadruples the rate
+    high_n = joint_class((1, 1, 1, 1, 2))
+    assert blinks.rate(model, high_n) == pytest.approx(120.0)  # no bound recorded: the additive rate
+    model["rate_range_per_min"] = [10.0, 60.0]
+    assert blinks.rate(model, high_n) == pytest.approx(60.0)
+    assert blinks.rate(model, joint_class((1, 1, 1, 1, 1))) == pytest.approx(30.0)
+
+
+def test_the_fit_records_the_trained_codes_rate_range():
+    rng = np.random.default_rng(0)
+    windows = np.zeros((400, 300, 4))
+    bins = np.array([(0, 0, 0, 0, 0)] * 200 + [(2, 2, 2, 2, 2)] * 200)
+    for k in range(400):  # code 0 blinks once per window (12/min), code 242 three times (36/min)
+        for onset in rng.choice(np.arange(10, 290, 20), 1 if k < 200 else 3, replace=False):
+            windows[k, onset : onset + 6, 3] = 1
+    recording = Recording(0, (1, 1, 1, 1, 1), windows[:2].reshape(-1, 4), *(np.zeros(600, bool),) * 3)
+    fitted = blinks.fit([recording], windows, bins, "joint")
+    low, high = fitted["rate_range_per_min"]
+    assert low == pytest.approx(12.0, rel=0.02) and high == pytest.approx(36.0, rel=0.02)
+    assert blinks.rate(fitted, joint_class((2, 2, 2, 2, 0))) <= high  # an unseen mix stays within
+
+
+def test_a_pupil_level_is_held_to_the_trained_codes_range():
+    pupil = {"traits": 5, "offset_mm": [3.0] + [0.0] * 15, "code_level_range_mm": [2.8, 3.4]}
+    pupil["offset_mm"][1 + 0 * 3 + 2] = 0.5  # O high: +0.5 mm
+    pupil["offset_mm"][1 + 2 * 3 + 2] = 0.5  # E high: +0.5 mm
+    assert pupil_offset(pupil, joint_class((2, 1, 2, 1, 1))) == pytest.approx(3.4)
+    assert pupil_offset(pupil, joint_class((2, 1, 1, 1, 1))) == pytest.approx(3.4)
+    assert pupil_offset(pupil, joint_class((1, 1, 1, 1, 1))) == pytest.approx(3.0)
+
+
+def test_the_shipped_default_keeps_every_code_inside_its_data():
+    model = load_named(None, "joint", "HMLHL")
+    low, high = model.meta["blinks"]["rate_range_per_min"]
+    trained = [blinks.rate(model.meta["blinks"], label) for label in model.class_windows]
+    assert min(trained) == pytest.approx(low, abs=1e-3) and max(trained) == pytest.approx(high, abs=1e-3)
+    rates = [blinks.rate(model.meta["blinks"], label) for label in range(JOINT_CLASSES)]
+    assert low - 1e-9 <= min(rates) and max(rates) <= high + 1e-9
+    levels = [pupil_offset(model.meta["pupil"], label) for label in range(JOINT_CLASSES)]
+    level_low, level_high = model.meta["pupil"]["code_level_range_mm"]
+    assert level_low - 1e-9 <= min(levels) and max(levels) <= level_high + 1e-9
+    unseen = next(label for label in range(JOINT_CLASSES) if label not in model.class_windows)
+    note = unseen_note(model, unseen, "".join("LMH"[b] for b in class_bins(unseen)))
+    assert note is not None and "none of the" in note and "blinks/min" in note
+    assert unseen_note(model, next(iter(model.class_windows)), "code") is None
+
+
+def test_pulses_counts_a_swell_and_return_but_not_a_slow_drift():
+    time = np.arange(600) / RATE_HZ
+    drift = 3.0 + 0.8 * np.sin(2 * np.pi * time / 8.0)  # 1.6 mm over 4 s: slow
+    assert rich_features.pulses(drift) == 0
+    pulse = drift + 0.7 * np.exp(-(((time - 5.0) / 0.1) ** 2))  # 0.7 mm up and down within 0.3 s
+    assert rich_features.pulses(pulse) == 1
+    dip = drift - 0.7 * np.exp(-(((time - 3.0) / 0.1) ** 2))
+    assert rich_features.pulses(dip) == 1
+    assert rich_features.pulses(pulse, usable=np.abs(time - 5.0) > 1.0) == 0
+
+
+def test_the_default_pupil_does_not_pulse():
+    """Over 4 codes x 2 min the shipped default's pupil, as a viewer sees it, pulses no more often than twice
+    the recordings' well-tracked segments do (0.65 per minute, measured by gan.scanpath.fit_motion's data)."""
+    model = load_named(None, "joint", "LHHLH")
+    count, minutes = 0, 0.0
+    for seed, code in enumerate(((0, 2, 2, 0, 2), (2, 1, 0, 2, 0), (1, 1, 1, 1, 1), (2, 2, 2, 2, 2))):
+        track = sample(model, joint_class(code), 120.0, seed)
+        frames = np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1)[None]
+        view = animation_view(frames)[0]
+        away = ~scanpath.near_blink(view[:, 3] > 0.5, int(rich_features.PULSE_S * RATE_HZ))
+        count += rich_features.pulses(view[:, 2], away)
+        minutes += away.sum() / RATE_HZ / 60
+    assert count / minutes <= 2 * 0.65
+    assert render.PUPIL_MAX_STEP_MM == 0.1
