@@ -1,0 +1,174 @@
+"""The strong realism test: boosted trees and a CNN against two real references, with controls.
+
+Usage: python benchmarks/strong_realism.py [--data DIR] [--source NAME=MODELDIR ...] [--seed 0]
+                                          [--cnn NAME ...] [--no-played]
+
+References (gan.data, 5 s windows every 5 s, in the animation view):
+- ``well-tracked``: windows with no tracker loss at all (only the data's 50-500 ms blinks bridged);
+- ``bridged``: gan.data's training windows (losses up to 0.2 s bridged by interpolation).
+Sources: each ``--source NAME=MODELDIR`` (default: the shipped ``events`` and ``paper`` sets) samples,
+for every participant of the bridged reference, 60 s clips of that participant's code from
+MODELDIR/joint (as many as cover the participant's windows), cut into 5 s windows that carry the
+participant's id as their group. ``NAME played`` is the same clips exported to .glb at 60 fps as ``sample``
+writes them (the paper model's tracks through the animation's clean-up filter, the event model's as they
+are) and read back with gazeexport.clip, so the synthetic side is also measured on what the file plays.
+
+Printed as markdown: the medians of gan.rich_features.TABLE and the pupil pulses per minute for every
+set; per reference, the boosted-tree and CNN two-sample accuracies (gan.two_sample, 5 participant folds)
+with the real-vs-real control beside them, and the two references against each other; the ten most
+important features of the boosted test of each source against each reference, with the real and
+synthetic medians. CNN tests run for the sources named by ``--cnn`` (default: the first source, played).
+"""
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from gan import rich_features, two_sample
+from gan.data import WELL_TRACKED, load_recordings, make_windows
+from gan.labels import joint_class
+from gan.sampling import SHIPPED_SETS, load_model, sample
+from gazeexport.animate import animate
+from gazeexport.clip import read_clip
+from gazeexport.core.rates import RATE_HZ
+from gazeexport.writers.gltf import glb_bytes
+from rigs import load_rig
+
+REPO = Path(__file__).resolve().parents[1]
+WINDOW = 300
+CLIP_S = 60.0
+
+
+def source(text: str) -> tuple[str, Path]:
+    name, sep, folder = text.partition("=")
+    if not sep or not name or not folder:
+        raise argparse.ArgumentTypeError(f"expected NAME=MODELDIR, not {text!r}")
+    return name, Path(folder)
+
+
+def cut(frames: np.ndarray) -> np.ndarray:
+    """(n, WINDOW, 4) consecutive windows of a (T, 4) clip."""
+    count = len(frames) // WINDOW
+    return frames[: count * WINDOW].reshape(count, WINDOW, 4)
+
+
+def track_frames(track) -> np.ndarray:
+    return np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1).astype(np.float64)
+
+
+def played(track, folder: Path, rig, clean: bool) -> np.ndarray:
+    """(T, 4) what the .glb that ``sample`` writes for ``track`` plays, read back with gazeexport.clip (a clean
+    model's tracks animated as they are, as gazeexport.jobs does)."""
+    path = folder / "clip.glb"
+    path.write_bytes(glb_bytes(animate(track, rig, fps=RATE_HZ, smooth=not clean), rig))
+    return track_frames(read_clip(path))
+
+
+def synthetic(model, owners: np.ndarray, bins: np.ndarray, seed: int, with_played: bool):
+    """({set name suffix: Windows}) clips for every participant's code, as tracks and as played."""
+    rig = load_rig("reference")
+    made = {"": ([], []), " played": ([], [])}
+    with tempfile.TemporaryDirectory() as folder:
+        for participant in np.unique(owners):
+            count = int(np.sum(owners == participant))
+            label = joint_class(tuple(int(b) for b in bins[owners == participant][0]))
+            for clip in range(int(np.ceil(count * WINDOW / RATE_HZ / CLIP_S))):
+                track = sample(model, label, CLIP_S, seed * 100_000 + int(participant) * 100 + clip)
+                sides = [("", track_frames(track))]
+                if with_played:
+                    sides.append((" played", played(track, Path(folder), rig, model.tracks_are_clean)))
+                for suffix, frames in sides:
+                    windows = cut(frames)
+                    made[suffix][0].append(windows)
+                    made[suffix][1].append(np.full(len(windows), participant))
+    return {suffix: two_sample.Windows(np.concatenate(w), np.concatenate(g)) for suffix, (w, g) in made.items() if w}
+
+
+def medians(features: np.ndarray) -> dict[str, float]:
+    """Median over windows of each TABLE feature (durations: over the windows that hold the event) and
+    pupil pulses per minute."""
+    column = {name: features[:, k] for k, name in enumerate(rich_features.NAMES)}
+    result = {}
+    for name in rich_features.TABLE:
+        values = column[name]
+        if name == "blink_duration_mean":
+            values = values[column["blinks"] > 0]
+        result[name] = float(np.median(values)) if len(values) else float("nan")
+    minutes = len(features) * WINDOW / RATE_HZ / 60
+    result["pupil_pulses_per_min"] = float(column["pupil_pulses"].sum() / minutes)
+    result["blinks_per_min"] = float(column["blinks"].sum() / minutes)
+    return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    default_data = os.environ.get("GAZEEXPORT_DATA") or REPO / ".." / "shared" / "datasets" / "hoppe2018"
+    parser.add_argument("--data", type=Path, default=Path(default_data))
+    parser.add_argument("--source", type=source, action="append", help="NAME=MODELDIR, repeatable")
+    parser.add_argument("--cnn", action="append", help="set names whose CNN tests run (default: first source played)")
+    parser.add_argument("--no-played", action="store_true", help="skip the .glb round trip")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    sources = args.source or list(SHIPPED_SETS.items())
+    started = time.perf_counter()
+    recordings, _ = load_recordings(args.data)
+    references = {}
+    for name, rule in (("well-tracked", WELL_TRACKED), ("bridged", None)):
+        frames, bins, owners = make_windows(
+            recordings, WINDOW, WINDOW, **({} if rule is None else {"max_bridged_s": rule})
+        )
+        references[name] = two_sample.Windows(frames, owners)
+        if rule is None:
+            all_bins, all_owners = bins, owners
+        print(f"{name}: {len(frames)} windows of 5 s from {len(np.unique(owners))} participants")
+    sets = dict(references)
+    for name, folder in sources:
+        for suffix, windows in synthetic(
+            load_model(folder / "joint"), all_owners, all_bins, args.seed, not args.no_played
+        ).items():
+            sets[name + suffix] = windows
+    features = {name: rich_features.features(windows.frames) for name, windows in sets.items()}
+    print(f"\nsampled and measured in {time.perf_counter() - started:.0f} s\n")
+
+    stats = {name: medians(f) for name, f in features.items()}
+    columns = [*rich_features.TABLE, "pupil_pulses_per_min", "blinks_per_min"]
+    print("| set | " + " | ".join(columns) + " |")
+    print("| --- " * (len(columns) + 1) + "|")
+    for name, values in stats.items():
+        print(f"| {name} | " + " | ".join(f"{values[c]:.4g}" for c in columns) + " |")
+
+    cnn_sets = args.cnn or [f"{sources[0][0]}{'' if args.no_played else ' played'}"]
+    print("\n| reference | set | boosted | CNN |\n| --- | --- | --- | --- |")
+    importances = {}
+    for ref_name, reference in references.items():
+        first, second = two_sample.halves(reference, args.seed)
+        halves_features = (rich_features.features(first.frames), rich_features.features(second.frames))
+        control = two_sample.boosted(first, second, args.seed, features=halves_features).accuracy
+        control_cnn = two_sample.cnn(first, second, args.seed)
+        print(f"| {ref_name} | control: two halves of the participants | {control:.3f} | {control_cnn:.3f} |")
+        for name, windows in sets.items():
+            if name in references and name <= ref_name:
+                continue
+            result = two_sample.boosted(reference, windows, args.seed, features=(features[ref_name], features[name]))
+            importances[ref_name, name] = result.importance
+            network = f"{two_sample.cnn(reference, windows, args.seed):.3f}" if name in cnn_sets else "–"
+            print(f"| {ref_name} | {name} | {result.accuracy:.3f} | {network} |")
+    for (ref_name, name), importance in importances.items():
+        if name in references:
+            continue
+        top = sorted(importance.items(), key=lambda item: -item[1])[:10]
+        print(f"\nWhat tells {name} from {ref_name} (accuracy lost when shuffled; medians real / synthetic):\n")
+        print("| feature | importance | real | synthetic |\n| --- | --- | --- | --- |")
+        for feature, lost in top:
+            k = rich_features.NAMES.index(feature)
+            real, made = np.median(features[ref_name][:, k]), np.median(features[name][:, k])
+            print(f"| {feature} | {lost:.3f} | {real:.4g} | {made:.4g} |")
+    print(f"\ntotal {time.perf_counter() - started:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
