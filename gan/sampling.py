@@ -36,6 +36,7 @@ WEIGHTS = Path(__file__).with_name("weights")
 SHIPPED_SETS = {"events": WEIGHTS / "events", "paper": WEIGHTS / "paper"}
 SHIPPED = SHIPPED_SETS["events"]
 EVENT_MODELS = {"event-mdn": NumpyEventMDN, "event-cgan": NumpyEventGenerator}  # architecture.model -> numpy class
+FAMILIES = {"event-mdn": "event MDN", "event-cgan": "event GAN", "durupinar-cgan-1d": "paper cGAN"}  # how logs name them
 MAX_DURATION_S = 2 * 3600.0
 
 
@@ -49,6 +50,12 @@ class Model:
     @property
     def is_event_model(self) -> bool:
         return self.meta["architecture"]["model"] in EVENT_MODELS
+
+    @property
+    def family(self) -> str:
+        """The kind of network, as a log line names it: "event MDN" (the default), "event GAN" or "paper cGAN"."""
+        kind = self.meta["architecture"]["model"]
+        return FAMILIES.get(kind, kind)
 
     @property
     def tracks_are_clean(self) -> bool:
@@ -109,6 +116,7 @@ class Sampled:
     condition: Condition  # the model, label and full code that made it
     unseen_note: str | None = None  # one line when the joint code is none of the data's codes
     clean: bool = False  # Model.tracks_are_clean of the model that made it
+    family: str = ""  # Model.family of the model that made it
 
 
 def unseen_note(model: Model, label: int, code: str) -> str | None:
@@ -137,7 +145,8 @@ def sample_code(
     condition = choose_condition(bins, joint.class_windows if joint else {}, np.random.default_rng(seed))
     chosen = joint or load_named(model, condition.model, condition.code)
     track = sample(chosen, condition.label, duration_s, seed, loop)
-    return Sampled(track, condition, unseen_note(chosen, condition.label, condition.code), chosen.tracks_are_clean)
+    note = unseen_note(chosen, condition.label, condition.code)
+    return Sampled(track, condition, note, chosen.tracks_are_clean, chosen.family)
 
 
 def sample(model: Model, label: int, duration_s: float, seed: int, loop: bool = False) -> GazeTrack:

@@ -145,7 +145,8 @@ def sample(
         paths["trace"] = next(iter(paths.values())).with_suffix(".png")
     check_writable(list(paths.values()), outputs.force)
     sampled = sample_code(code, duration_s, seed, model, loop)
-    log(f"sampling {duration_s:g} s of {sampled.condition.code} from the {sampled.condition.model} model (seed {seed})")
+    what = f"{sampled.condition.code} from the {sampled.condition.model} model ({sampled.family}, seed {seed})"
+    log(f"sampling {duration_s:g} s of {what}")
     if sampled.unseen_note:
         log(sampled.unseen_note)
     return _write(rig, paths, sampled.track, _as_rendered(sampled, motion), character.flatten, outputs.force, log)

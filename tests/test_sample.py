@@ -33,7 +33,7 @@ def test_default_outputs_in_current_folder(tmp_path, capsys, monkeypatch):
     status, out, _ = run(capsys, "sample", "--ocean", "hmlhl", "--duration", "10s", "--seed", "3")
     assert status == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["HMLHL_s3.csv", "HMLHL_s3.glb", "HMLHL_s3.usda"]
-    assert "wrote HMLHL_s3.glb" in out and "from the joint model" in out
+    assert "wrote HMLHL_s3.glb" in out and "from the joint model (event MDN, seed 3)" in out
     track = read_track_csv(tmp_path / "HMLHL_s3.csv")
     assert track.duration == pytest.approx(10.0) and np.all((track.x >= 0) & (track.x <= 1))
     for name in ("HMLHL_s3.glb", "HMLHL_s3.usda"):
@@ -126,7 +126,7 @@ def test_paper_model_by_name_and_loops(tmp_path, capsys):
     status, out, _ = run(
         capsys, "sample", "--ocean", "HMLHL", "--duration", "5s", "--model", "paper", "-o", str(tmp_path / "p.csv")
     )
-    assert status == 0 and "from the joint model" in out
+    assert status == 0 and "from the joint model (paper cGAN, seed" in out
     paper = read_track_csv(tmp_path / "p.csv")
     expected = sample(load_model(SHIPPED_SETS["paper"] / "joint"), joint_class(parse_code("HMLHL")), 5.0, seed=0)
     np.testing.assert_allclose(paper.x, expected.x, atol=1e-6)
