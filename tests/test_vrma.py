@@ -109,6 +109,7 @@ def test_a_vrm_character_gets_its_vrma_and_the_user_is_told_which_plays_where(av
     assert out.is_file() and out.with_suffix(".vrma").is_file()
     assert f"play {out.with_suffix('.vrma')} in VRM runtimes" in said and "plain glTF players and Blender" in said
     assert out.with_suffix(".vrma").read_bytes() == (tmp_path / "gaze.vrma").read_bytes()
+    assert main(["validate", str(out)]) == 0  # the .vrm it wrote is checked as the GLB it is
     assert main(["export", str(track), "--rig", str(avatar_files["vrm1"]), "-o", str(out), "--format", "glb"]) == 2
 
 

@@ -16,7 +16,7 @@ CHARACTERS = frozenset(GLTF_CONTAINERS) | USD
 """What ``--rig`` takes as the user's own character file."""
 VRMA = ".vrma"
 """VRM Animation (VRMC_vrm_animation-1.0): a GLB holding only an animation, for VRM runtimes."""
-VALIDATED = frozenset({".glb", ".gltf", VRMA}) | USD
+VALIDATED = frozenset(GLTF_CONTAINERS) | {VRMA} | USD
 """What ``gazeexport validate`` checks."""
 
 OUTPUT_FORMATS = ("glb", "gltf", "usda", "usdc", "usdz", "csv", "vrma")
