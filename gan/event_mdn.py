@@ -2,16 +2,19 @@
 
 Same events and channels as gan.event_gan (gan.event_data.EventScale). Each event is drawn given the
 ``ORDER`` (4) before it and the personality: those events' channels and the label embedding
-(gan.models.LabelEmbedding, summed per trait for the joint model, so unseen codes compose) ->
-two dense layers of ``HIDDEN`` (LeakyReLU 0.2) -> a mixture of ``COMPONENTS`` Gaussians with
-diagonal covariance over the 3 channels (weights, means, log standard deviations). Trained
-by maximum likelihood (Bishop 1994), Adam 1e-3, so it needs no discriminator and cannot
-collapse onto a few modes the way a GAN can.
+(gan.models.LabelEmbedding, summed per trait for the joint model, so unseen codes compose) -> two
+dense layers of ``HIDDEN`` (LeakyReLU 0.2; dropout ``DROPOUT`` between them while training) -> a
+mixture of ``COMPONENTS`` Gaussians with diagonal covariance over the 3 channels (weights, means, log
+standard deviations). Trained by maximum likelihood (Bishop 1994), AdamW 1e-3 with weight decay
+``WEIGHT_DECAY``, so it needs no discriminator and cannot collapse onto a few modes the way a GAN can.
 
 Early stopping: the well-tracked spans hold about 8,000 events from about 30 people, and the label of
-a joint code is close to naming a person, so the network soon learns those people's scanpaths rather
-than personality (measured on 6 held-out participants: 1.58 nats per event after 250 steps, 2.15
-after 1,000, 6.6 after 3,000, while the training events' likelihood kept rising). So ``HELD_OUT`` of
+a joint code is close to naming a person, so a network soon learns those people's scanpaths rather than
+personality (256 units without dropout or weight decay, on 6 held-out participants: 1.58 nats per event
+after 250 steps, 2.15 after 1,000, 6.6 after 3,000, while the training events' likelihood kept rising).
+The small, regularised network carries more over to new people: on the held-out participants of the
+shipped models it reaches 1.38 nats per event for the joint model and 1.16-1.34 for the trait models,
+where 256 units without regularisation reached 1.68 and 1.37-1.38. So ``HELD_OUT`` of
 the participants (at least one; none when there are fewer than two) are held out, their events'
 likelihood is measured every ``CHECK_EVERY`` steps, the weights of the best check are kept, and training
 ends ``PATIENCE`` checks after the best one.
@@ -32,7 +35,9 @@ from .event_data import checkpoint_meta, training_set
 from .event_sampling import MIN_LOG_STD
 from .models import LabelEmbedding
 
-HIDDEN = 256
+HIDDEN = 64
+DROPOUT = 0.2
+WEIGHT_DECAY = 0.01
 COMPONENTS = 10
 ORDER = 4  # events of context
 FEATURES = 3  # log duration, x, y
@@ -48,11 +53,13 @@ class EventMDN(nn.Module):
         width = ORDER * FEATURES + self.embedding.tables[0].embedding_dim
         self.hidden1, self.hidden2 = nn.Linear(width, HIDDEN), nn.Linear(HIDDEN, HIDDEN)
         self.out = nn.Linear(HIDDEN, COMPONENTS * (1 + 2 * FEATURES))
+        self.dropout = nn.Dropout(DROPOUT)
 
     def forward(self, context: torch.Tensor, labels: torch.Tensor):
         """Mixture logits (B, K), means (B, K, 3) and log standard deviations (B, K, 3) of the next event."""
         h = torch.cat([context.flatten(1), self.embedding(labels)], dim=1)
-        h = nn.functional.leaky_relu(self.hidden2(nn.functional.leaky_relu(self.hidden1(h), 0.2)), 0.2)
+        h = self.dropout(nn.functional.leaky_relu(self.hidden1(h), 0.2))
+        h = nn.functional.leaky_relu(self.hidden2(h), 0.2)
         out = self.out(h)
         logits = out[:, :COMPONENTS]
         means, log_std = out[:, COMPONENTS:].view(-1, COMPONENTS, 2 * FEATURES).split(FEATURES, dim=-1)
@@ -93,8 +100,11 @@ def _held_out_split(owners: np.ndarray, rng: np.random.Generator) -> tuple[np.nd
 def _nll(model: EventMDN, encoded: torch.Tensor, labels: torch.Tensor, rows: np.ndarray) -> float:
     """Mean negative log-likelihood (nats per event) of the events at ``rows``."""
     index = torch.from_numpy(rows)
+    model.eval()
     with torch.no_grad():
-        return negative_log_likelihood(model, encoded[index, :ORDER], labels[index], encoded[index, ORDER]).item()
+        value = negative_log_likelihood(model, encoded[index, :ORDER], labels[index], encoded[index, ORDER]).item()
+    model.train()
+    return value
 
 
 @dataclass
@@ -116,7 +126,7 @@ def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = Tr
     log(f"{len(encoded)} events with {ORDER} events of context from {len(prepared.segments)} segments")
     train_rows, held_rows = _held_out_split(prepared.owners, rng)
     model = EventMDN(config.condition)
-    optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
+    optimizer = torch.optim.AdamW(model.parameters(), lr=config.learning_rate, weight_decay=WEIGHT_DECAY)
     best = _Best()
     bar = tqdm(range(config.steps), desc=f"event MDN {config.condition}", disable=not progress, leave=False)
     for step in bar:

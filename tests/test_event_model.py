@@ -64,7 +64,7 @@ def test_fixation_events_from_known_saccades():
 
 def test_numpy_event_models_equal_torch():
     torch.manual_seed(1)
-    mdn, gan = EventMDN("joint"), EventGenerator("O")
+    mdn, gan = EventMDN("joint").eval(), EventGenerator("O")  # eval: no dropout, as a checkpoint is used
     context, labels = torch.randn(7, ORDER, 3), torch.arange(7) * 30
     logits, means, log_std = mdn(context, labels)
     ours = NumpyEventMDN(
