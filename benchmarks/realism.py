@@ -1,4 +1,4 @@
-"""Realism of synthetic windows as a viewer sees them (issue 10): gan.realism, real vs each source and the baseline.
+"""Realism of synthetic windows as a viewer sees them: gan.realism, real vs each source and the baseline.
 
 Usage: python benchmarks/realism.py [--data DIR] [--source NAME=MODELDIR ...]
                                     [--windows 600] [--seed 0]
@@ -9,10 +9,11 @@ and samples ``--windows`` windows with gan.sampling.sample_windows, their labels
 real windows drawn at random (so the bins follow the data's mix). The baseline: gan.baseline fitted to
 the real windows, ``--windows`` windows, each given the bins of a random real window (a source without
 personality, compared with every bin). All measures are taken on gan.realism.animation_view.
-Printed as markdown: the realism measures; the two-sample accuracy per source beside the real-vs-real
-control; event distances per measure (median over the 15 trait bins, the real floor between two halves
-of the participants, and the cells where a source is closer to the real windows than the baseline); the
-main sequence; the per-bin summary's largest deviations from the real windows; how long each step took.
+Printed as markdown: the realism measures; the boosted two-sample accuracy per source against the real
+windows and against the well-tracked ones (no loss at all), each beside its real-vs-real control; event
+distances per measure (median over the 15 trait bins, the real floor between two halves of the
+participants, and the cells where a source is closer to the real windows than the baseline); the main
+sequence; the per-bin summary's largest deviations from the real windows; how long each step took.
 """
 
 import argparse
@@ -24,7 +25,7 @@ import numpy as np
 
 from gan import baseline
 from gan.data import labels_for, load_recordings, make_windows
-from gan.realism_report import compare, markdown
+from gan.realism_report import compare, markdown, well_tracked_reference
 from gan.sampling import SHIPPED_SETS, load_model, sample_windows
 
 REPO = Path(__file__).resolve().parents[1]
@@ -86,7 +87,8 @@ def main() -> None:
     )
     clock.lap("loading the real windows")
     sets = synthetic_sets(args, recordings, real, bins, clock)
-    print("\n".join(markdown(compare(real, bins, owners, sets, args.seed, clock.lap))))
+    well_tracked = well_tracked_reference(recordings)
+    print("\n".join(markdown(compare(real, bins, owners, sets, args.seed, clock.lap, well_tracked))))
     print("| step | s |\n| --- | --- |")
     for name, seconds in [*clock.steps.items(), ("total", sum(clock.steps.values()))]:
         print(f"| {name} | {seconds:.1f} |")

@@ -4,25 +4,24 @@ Used by ``gazeexport evaluate`` (gan.evaluation) and ``benchmarks/realism.py``. 
 (raw windows, their (n, 5) bins); a source without personality (the procedural baseline) gets
 the bins of random real windows, so its per-bin cells compare it with every bin. The source
 named ``baseline`` is what the event distances count against. All measures are gan.realism's,
-on the animation view. ``TARGETS`` are issue 10's bars.
+on the animation view, but the two-sample test: gan.two_sample's boosted trees on gan.rich_features,
+against each real reference (``bridged``: the windows compared everywhere else, losses up to 0.2 s
+bridged; ``well-tracked``: windows with no loss, when given), folded by participant, with the
+real-vs-real control (two halves of the reference's participants) beside it. Each synthetic window is
+an independent draw, so the synthetic windows are dealt to the reference's participants' folds in turn.
+``TARGETS`` are the bars the README states.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from gazeexport.core.errors import InputError
+
+from . import rich_features, two_sample
+from .data import WELL_TRACKED, make_windows
 from .events import MEASURES
-from .realism import (
-    event_distances,
-    main_sequence,
-    peak_speed,
-    per_bin_summary,
-    real_floor,
-    realism,
-    saccades,
-    two_sample_accuracy,
-    two_sample_control,
-)
+from .realism import event_distances, main_sequence, peak_speed, per_bin_summary, real_floor, realism, saccades
 
 REALISM_ROWS = {  # gan.realism.realism key -> row label
     "border": "border (fraction of frames within 0.02 of an edge)",
@@ -37,28 +36,42 @@ REALISM_ROWS = {  # gan.realism.realism key -> row label
 }
 FOLDS = 5  # participant-grouped folds of the two-sample test (fewer when there are fewer participants)
 TARGETS = (
-    "two-sample accuracy <= 0.70; border <= 2 x real; step p50 and p90 within 30 % of real; still within 25 % "
-    "of real; pupil step p99 <= 0.1 mm; event cells closer than the baseline >= 45 of 60; main-sequence slope "
-    "and intercept within 15 % of real; per bin: blink rate within 10 %, mean x and y within 0.05, "
-    "pupil within 0.15 mm"
+    "boosted two-sample accuracy <= 0.65 against both references; border <= 2 x real; step p50 and p90 within "
+    "30 % of real; still within 25 % of real; pupil step p99 <= 0.1 mm; event cells closer than the baseline "
+    ">= 45 of 60; main-sequence slope and intercept within 15 % of real; per bin: blink rate within 10 %, "
+    "mean x and y within 0.05, pupil within 0.15 mm"
 )
 
 
+def well_tracked_reference(recordings) -> two_sample.Windows | None:
+    """The recordings' windows with no tracker loss at all (the data's 50-500 ms blinks bridged), grouped by
+    participant; None when no window is clear."""
+    try:
+        frames, _, owners = make_windows(recordings, max_bridged_s=WELL_TRACKED)
+    except InputError:
+        return None
+    return two_sample.Windows(frames, owners)
+
+
 def compare(
-    real: np.ndarray, bins: np.ndarray, owners: np.ndarray, sources: dict, seed: int, lap=lambda name: None
+    real: np.ndarray,
+    bins: np.ndarray,
+    owners: np.ndarray,
+    sources: dict,
+    seed: int,
+    lap=lambda name: None,
+    well_tracked: two_sample.Windows | None = None,
 ) -> dict:
-    """Every measure for the real windows and each source (module docstring); ``lap(step)`` after each step."""
+    """Every measure for the real windows and each source (module docstring); ``lap(step)`` after each step;
+    ``well_tracked``: the second reference of the two-sample test."""
     everything = {"real": real} | {name: windows for name, (windows, _) in sources.items()}
     result = {"realism": {name: realism(windows) for name, windows in everything.items()}}
     lap("realism measures")
-    participants = len(np.unique(owners))
-    folds = min(FOLDS, participants)
-    result["two_sample"] = {
-        name: two_sample_accuracy(real, owners, windows, folds, seed) for name, (windows, _) in sources.items()
-    }
-    halves = min(FOLDS, participants // 2)  # the control splits the participants in two
-    result["two_sample_control"] = two_sample_control(real, owners, halves, seed) if halves >= 2 else float("nan")
-    lap("two-sample accuracy")
+    references = {"bridged": two_sample.Windows(real, np.asarray(owners))}
+    if well_tracked is not None and len(np.unique(well_tracked.groups)) >= 2:
+        references["well-tracked"] = well_tracked
+    result["two_sample"], result["two_sample_control"] = two_sample_tests(references, sources, seed)
+    lap("two-sample tests")
     distances = {name: event_distances(windows, drawn, real, bins) for name, (windows, drawn) in sources.items()}
     result["event_floor"] = _by_measure(real_floor(real, bins, owners, seed))
     result["events"] = {name: _by_measure(cells) for name, cells in distances.items()}
@@ -97,6 +110,28 @@ def compare(
     return result
 
 
+def two_sample_tests(references: dict[str, two_sample.Windows], sources: dict, seed: int) -> tuple[dict, dict]:
+    """({reference: {source: boosted accuracy}}, {reference: control accuracy, NaN under 4 participants}) of
+    ``sources`` ({name: (raw windows, bins)}) against each reference."""
+    made = {source: (windows, rich_features.features(windows)) for source, (windows, _) in sources.items()}
+    accuracies, controls = {}, {}
+    for name, reference in references.items():
+        people = np.unique(reference.groups)
+        features = rich_features.features(reference.frames)
+        accuracies[name] = {}
+        for source, (windows, drawn_features) in made.items():
+            drawn = two_sample.Windows(windows, people[np.arange(len(windows)) % len(people)])
+            result = two_sample.boosted(reference, drawn, seed, min(FOLDS, len(people)), (features, drawn_features))
+            accuracies[name][source] = result.accuracy
+        halves = min(FOLDS, len(people) // 2)
+        controls[name] = float("nan")
+        if halves >= 2:
+            one, other = two_sample.halves(reference, seed)
+            split = np.isin(reference.groups, one.groups)
+            controls[name] = two_sample.boosted(one, other, seed, halves, (features[split], features[~split])).accuracy
+    return accuracies, controls
+
+
 def _by_measure(cells: dict) -> dict:
     """Median W1 over the trait bins of each event measure."""
     return {measure: float(np.nanmedian([v for key, v in cells.items() if key[2] == measure])) for measure in MEASURES}
@@ -115,10 +150,16 @@ def markdown(result: dict) -> list[str]:
         ["measure", *names],
         [[label, *(f"{result['realism'][n][key]:.4g}" for n in names)] for key, label in REALISM_ROWS.items()],
     )
+    references = list(result["two_sample"])
     lines += _table(
-        ["real vs", "held-out accuracy (0.5: indistinguishable)"],
-        [[n, f"{result['two_sample'][n]:.3f}"] for n in sources]
-        + [["control: real vs real (two halves of the participants)", f"{result['two_sample_control']:.3f}"]],
+        ["boosted two-sample accuracy (0.5: indistinguishable)", *(f"vs {r}" for r in references)],
+        [[n, *(f"{result['two_sample'][r][n]:.3f}" for r in references)] for n in sources]
+        + [
+            [
+                "control: real vs real (two halves of the participants)",
+                *(f"{result['two_sample_control'][r]:.3f}" for r in references),
+            ]
+        ],
     )
     closer = result.get("closer_than_baseline", {})
     models = [n for n in sources if n in closer]
@@ -174,4 +215,4 @@ def markdown(result: dict) -> list[str]:
             for n, p in result["per_bin"].items()
         ],
     )
-    return lines + [f"Targets (issue 10): {TARGETS}.", ""]
+    return lines + [f"Targets: {TARGETS}.", ""]

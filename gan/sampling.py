@@ -36,7 +36,8 @@ WEIGHTS = Path(__file__).with_name("weights")
 SHIPPED_SETS = {"events": WEIGHTS / "events", "paper": WEIGHTS / "paper"}
 SHIPPED = SHIPPED_SETS["events"]
 EVENT_MODELS = {"event-mdn": NumpyEventMDN, "event-cgan": NumpyEventGenerator}  # architecture.model -> numpy class
-FAMILIES = {"event-mdn": "event MDN", "event-cgan": "event GAN", "durupinar-cgan-1d": "paper cGAN"}  # how logs name them
+# architecture.model -> how logs name the kind of network
+FAMILIES = {"event-mdn": "event MDN", "event-cgan": "event GAN", "durupinar-cgan-1d": "paper cGAN"}
 MAX_DURATION_S = 2 * 3600.0
 
 

@@ -245,10 +245,12 @@ def test_evaluate_end_to_end(extras, hoppe, tmp_path, capsys):
     assert all(len(v) == 3 and min(v) >= 0 for v in movement.values())
     realism = metrics["realism"]
     assert list(realism["realism"]) == ["real", "evaluated (durupinar-cgan-1d)", "events (shipped)", "baseline"]
-    assert all(0.0 <= accuracy <= 1.0 for accuracy in realism["two_sample"].values())
+    assert list(realism["two_sample"]) == list(realism["two_sample_control"]) == ["bridged", "well-tracked"]
+    assert all(0.0 <= a <= 1.0 for by_source in realism["two_sample"].values() for a in by_source.values())
     assert set(realism["closer_than_baseline"]) == {"evaluated (durupinar-cgan-1d)", "events (shipped)"}
     report = (out / "report.md").read_text()
     assert "## Realism in the animation view (gan.realism)" in report and "| events (shipped) |" in report
+    assert "| boosted two-sample accuracy (0.5: indistinguishable) | vs bridged | vs well-tracked |" in report
     assert "## Shared trajectory (mean-curve movement)" in report
     assert (
         "## Protocol: participant-disjoint" in report

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gan import realism
+from gan import realism, realism_report, two_sample
 from gan.events import MEASURES, RATE_HZ
 from gazeexport.core.gaze import FIELD_OF_VIEW_DEG
 
@@ -110,28 +110,21 @@ def test_steps_touching_a_blink_are_left_out():
     assert realism.realism(window)["step_p90"] == 0.0
 
 
-def test_window_features_columns():
-    window = windows_of(0.3, 0.6, pupil=4.0)
-    window[0, 20:30, 3] = window[0, 200:215, 3] = 1
-    features = dict(zip(realism.FEATURES, realism.window_features(window)[0]))
-    assert len(realism.FEATURES) == 13
-    assert features["mean_x"] == pytest.approx(0.3) and features["mean_y"] == pytest.approx(0.6)
-    assert features["std_x"] == features["step_p90"] == features["border"] == 0.0
-    assert features["still"] == 1.0 and features["pupil_mean"] == pytest.approx(4.0)
-    assert features["blink_onsets"] == 2 and features["closed"] == pytest.approx(25 / T)
-
-
-def test_two_sample_accuracy_tells_different_sets_apart():
+def test_the_two_sample_test_runs_against_both_references_with_controls():
     rng = np.random.default_rng(1)
     real, owners = wandering(240, rng, centre=0.3), np.repeat(np.arange(8), 30)
-    assert realism.two_sample_accuracy(real, owners, wandering(200, rng, centre=0.7)) > 0.95
-
-
-def test_two_sample_accuracy_is_near_chance_for_one_distribution():
-    rng = np.random.default_rng(2)
-    real, owners = wandering(300, rng), np.repeat(np.arange(10), 30)
-    assert realism.two_sample_accuracy(real, owners, wandering(300, rng)) < 0.65
-    assert realism.two_sample_control(real, owners) < 0.65
+    tracked = two_sample.Windows(wandering(160, rng, centre=0.3), np.repeat(np.arange(10, 18), 20))
+    bins = np.zeros((240, 5), np.int64)
+    sources = {
+        "elsewhere": (wandering(200, rng, centre=0.7), bins[:200]),
+        "alike": (wandering(200, rng, centre=0.3), bins[:200]),
+    }
+    references = {"bridged": two_sample.Windows(real, owners), "well-tracked": tracked}
+    accuracy, control = realism_report.two_sample_tests(references, sources, 0)
+    assert set(accuracy) == set(control) == {"bridged", "well-tracked"}
+    for reference in accuracy:
+        assert accuracy[reference]["elsewhere"] > 0.95 and accuracy[reference]["alike"] < 0.65
+        assert control[reference] < 0.65
 
 
 def test_main_sequence_recovers_slope_and_intercept():

@@ -13,7 +13,8 @@ same files):
    ``test_fraction`` for test (the paper's code held out 1 %, half of it for validation), whose test windows overlap
    training windows of the same participants; "participant-disjoint", ``folds`` grouped folds.
 4. Realism in the animation view (gan.realism_report): the joint model with data codes, ``others`` (e.g. the other
-   shipped set) and the baseline against the real windows; ``TRACE_S`` traces of a recording and of each joint model.
+   shipped set) and the baseline against the real windows (the two-sample test also against the well-tracked
+   ones); ``TRACE_S`` traces of a recording and of each joint model.
 5. The targets (gan.evaluation.targets) and the report (gan.evaluation.report).
 
 Only this module samples models.
@@ -138,7 +139,8 @@ def evaluate(
     log("realism in the animation view")
     others = others or {}
     sources = _realism_sources(bins, sets, models, others, config)
-    metrics["realism"] = realism_report.compare(real, bins, owners, sources, config.seed)
+    well_tracked = realism_report.well_tracked_reference(recordings)
+    metrics["realism"] = realism_report.compare(real, bins, owners, sources, config.seed, well_tracked=well_tracked)
     metrics["targets"] = targets.judge(metrics)
     files = report.figure_files(real, bins, sets, events, metrics["blink_rates"], config.windows, config.seed)
     files["eval_traces.png"] = figures.traces(_traces(recordings, models, others, config))
