@@ -54,6 +54,7 @@ class EventMDNArchitecture(_Architecture, tag_field="model", tag="event-mdn"):
     order: _size(64)  # events of context
     components: _size(1024)  # mixture components
     hidden: _size(4096)
+    landing_temperature: _reals(0.01, 10.0, 2, 2) | None = None  # x, y (gan.event_calibration); absent: 1, 1
 
 
 class EventGANArchitecture(_Architecture, tag_field="model", tag="event-cgan"):
@@ -123,12 +124,18 @@ class Coupling(Struct):
     probability: _real(ge=0.0, le=1.0)
 
 
+class TowardNext(Struct):
+    gain: _real(ge=0.0, le=1.0)  # share of the jump to the next landing point drifted, for long fixations
+    time_constant_s: _real(gt=0.0, le=100.0)
+
+
 class Motion(Struct):
     drift_yaw: Drift
     drift_pitch: Drift
     drift_activity_log_sd: _real(ge=0.0, le=5.0)
     hippus: Hippus
     blink_coupling: Coupling
+    toward_next: TowardNext | None = None  # absent: fixations drift at random only
 
 
 class Pupil(Struct):

@@ -30,9 +30,11 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
+from . import event_calibration
 from .checkpoint import save_checkpoint
+from .data import labels_for
 from .event_data import checkpoint_meta, training_set
-from .event_sampling import MIN_LOG_STD
+from .event_sampling import MIN_LOG_STD, NumpyEventMDN
 from .models import LabelEmbedding
 
 HIDDEN = 64
@@ -153,6 +155,13 @@ def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = Tr
         "order": ORDER,
         "channels": ["log_duration", "x", "y"],
     }
+    tensors = {k: v.detach().numpy() for k, v in model.state_dict().items()}
+    target = event_calibration.landing_spread([segment.events() for segment in prepared.segments])
+    segment_labels = labels_for(np.array([segment.bins for segment in prepared.segments]), config.condition)
+    numpy_model = NumpyEventMDN(tensors, architecture)
+    temperature = event_calibration.calibrate(numpy_model, scale.to_json(), segment_labels, target)
+    architecture["landing_temperature"] = temperature
+    log(f"landing temperature x, y {temperature}: the segments' 5 s landing spread x, y {target.round(4).tolist()}")
     meta = checkpoint_meta(prepared, architecture, scale, config.condition, asdict(config))
     meta["training_nll"] = round(full, 5)
     if best.weights is not None:
@@ -160,6 +169,6 @@ def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = Tr
         meta["held_out"] = {"nll": round(best.nll, 5), "step": best.step, "participants": held}
     Path(out).mkdir(parents=True, exist_ok=True)
     stem = Path(out) / config.condition
-    save_checkpoint(stem, {k: v.detach().numpy() for k, v in model.state_dict().items()}, meta)
+    save_checkpoint(stem, tensors, meta)
     log(f"steps {step + 1}: negative log-likelihood {full:.3f} nats per event; saved {stem}.safetensors")
     return stem

@@ -5,9 +5,10 @@ torch's), and each makes scanpaths of any length that start from the average eve
 ``BURN_IN`` sequences (``BURN_IN`` x 16 events) early, so the first kept event is a typical one:
 - ``NumpyEventGenerator`` (gan.event_gan): a chain of generated sequences, each with the
   previous one's last event as its context;
-- ``NumpyEventMDN`` (gan.event_mdn): one event at a time from the mixture given the ones before
-  (a landing point outside the view is drawn again from the whole mixture, up to ``REDRAWS``
-  times: the mixture truncated to the view).
+- ``NumpyEventMDN`` (gan.event_mdn): one event at a time from the mixture given the ones before,
+  each component's x and y standard deviations multiplied by the checkpoint's landing temperature
+  (gan.event_calibration; 1 where the checkpoint has none); a landing point outside the view is
+  drawn again from the whole mixture, up to ``REDRAWS`` times: the mixture truncated to the view.
 Events are decoded with the checkpoint's scale: durations kept within [1 frame,
 ``MAX_FIXATION_S``], landing points within the view. gan.render turns them into frames, with the
 checkpoint's pupil level for the label (``pupil_offset``) and blinks from its blink model.
@@ -117,6 +118,7 @@ class NumpyEventMDN:
         self.t = {k: v.astype(np.float64) for k, v in tensors.items()}
         self.order, self.components = architecture["order"], architecture["components"]
         self.traits = 5 if architecture["condition"] == "joint" else 1
+        self.landing_temperature = np.array(architecture.get("landing_temperature") or [1.0, 1.0])
 
     def check(self, labels: np.ndarray) -> tuple:
         """One forward pass on zeros for ``labels`` (logits, means, log stds): raises when the tensors do not fit the
@@ -134,16 +136,26 @@ class NumpyEventMDN:
         rest = out[:, k:].reshape(len(out), k, 6)
         return out[:, :k], rest[..., :3], np.maximum(rest[..., 3:], MIN_LOG_STD)
 
-    def scanpaths(self, scale: dict, labels: np.ndarray, seconds: float, rng: np.random.Generator) -> np.ndarray:
-        """(B, n, 3) raw fixation events per label, lasting at least ``seconds`` in each row."""
+    def scanpaths(
+        self,
+        scale: dict,
+        labels: np.ndarray,
+        seconds: float,
+        rng: np.random.Generator,
+        temperature: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """(B, n, 3) raw fixation events per label, lasting at least ``seconds`` in each row; ``temperature``:
+        the [x, y] landing temperature (default the checkpoint's)."""
         labels = np.asarray(labels)
         context = np.zeros((len(labels), self.order, 3))
         rows = np.arange(len(labels))
         embedded = embed_labels(self.t, self.traits, labels)
+        widths = np.concatenate([[1.0], self.landing_temperature if temperature is None else temperature])
 
         def draw(cumulative, means, log_std):  # component, then the Gaussian: one draw from the mixture per row
             chosen = np.minimum((cumulative < rng.random((len(labels), 1))).sum(axis=1), self.components - 1)
-            return means[rows, chosen] + np.exp(log_std[rows, chosen]) * rng.standard_normal((len(labels), 3))
+            spread = np.exp(log_std[rows, chosen]) * widths
+            return means[rows, chosen] + spread * rng.standard_normal((len(labels), 3))
 
         def step():
             nonlocal context

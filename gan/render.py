@@ -15,7 +15,11 @@ next landing point; s_{i+1} = s_i + d_i + D_i.
   process whose innovations are drawn from the recordings' residual quantiles (so its heavy
   tails bring micro-saccades), scaled by exp(a) with a a slow AR(1) process (time constant
   ``ACTIVITY_S``) of the fitted spread, so calm and busy stretches alternate as in the
-  recordings; its integral since the landing frame moves the gaze.
+  recordings; its integral since the landing frame moves the gaze. On top of it a fixation
+  of duration d drifts at a steady pace towards the next landing point, covering the share
+  gain * (1 - exp(-d / time_constant)) of the way by its end (``motion.toward_next``, fitted by
+  gan.scanpath.fit_toward_next), so the saccade that follows covers the rest: its main-sequence
+  duration is that of the remaining amplitude.
 - Pupil (mm): the label's slow level (gan.event_data.fit_pupil) plus its stationary AR(1)
   deviation (the fitted spread and time constant) through the same 1 s mean the fit saw, plus
   the hippus (Gaussian noise with the recordings' amplitude spectrum, its scale varying with a
@@ -48,7 +52,7 @@ from gazeexport.core.runs import runs
 from . import noise
 from .blinks import REFRACTORY_S
 from .events import SACCADE_DEG_S, step_speed
-from .scanpath import COUPLED_SHIFT_DEG, PUPIL_LEVEL_S, RATE_HZ
+from .scanpath import COUPLED_SHIFT_DEG, PUPIL_LEVEL_S, RATE_HZ, toward_next_share
 from .view import running_mean
 
 MS_SLOPE_S_PER_DEG = 0.0025
@@ -80,10 +84,11 @@ def _rate_limit(values: np.ndarray, step: float) -> np.ndarray:
     return out
 
 
-def _timeline(events: np.ndarray, yaw, pitch, frames: int, phase: float, loop: bool):
-    """Fixation starts s (s), durations d (s), saccade durations D (s) and the count of events used."""
+def _timeline(events: np.ndarray, yaw, pitch, frames: int, phase: float, loop: bool, share: np.ndarray):
+    """Fixation starts s (s), durations d (s), saccade durations D (s) and the count of events used;
+    ``share``: (n,) the share of the jump to the next landing point that each fixation drifts."""
     durations = events[:, 0].astype(np.float64).copy()
-    saccades = MS_SLOPE_S_PER_DEG * _amplitudes(yaw, pitch) + MS_INTERCEPT_S
+    saccades = _saccade_durations(_amplitudes(yaw, pitch) * (1.0 - share[:-1]))
     end = (frames - 1) / RATE_HZ
     if not loop:
         first = -phase * durations[0]
@@ -93,7 +98,7 @@ def _timeline(events: np.ndarray, yaw, pitch, frames: int, phase: float, loop: b
     # the event at the last frame is event 0 again, at the same phase; scale the fixations between
     span = np.cumsum(durations[:-1] + saccades)  # start of event m minus start of event 0, m = 1, 2, ...
     m = max(2, int(np.argmin(np.abs(span - end))) + 1)
-    fixed = np.sum(saccades[: m - 1]) + _loop_return(yaw, pitch, m)
+    fixed = np.sum(saccades[: m - 1]) + _loop_return(yaw, pitch, m, share[m - 1])
     durations[:m] *= max(end - fixed, 1e-3) / np.sum(durations[:m])
     saccades = np.append(saccades[: m - 1], fixed - np.sum(saccades[: m - 1]))
     first = -phase * durations[0]
@@ -101,10 +106,16 @@ def _timeline(events: np.ndarray, yaw, pitch, frames: int, phase: float, loop: b
     return starts, np.append(durations[:m], durations[0]), saccades, m + 1
 
 
-def _loop_return(yaw, pitch, m: int) -> float:
-    """Duration (s) of the saccade from event m - 1 back to event 0's landing point."""
+def _saccade_durations(amplitudes_deg: np.ndarray) -> np.ndarray:
+    """Main-sequence durations (s) of saccades of ``amplitudes_deg``."""
+    return MS_SLOPE_S_PER_DEG * amplitudes_deg + MS_INTERCEPT_S
+
+
+def _loop_return(yaw, pitch, m: int, share: float) -> float:
+    """Duration (s) of the saccade from event m - 1 back to event 0's landing point, event m - 1 having drifted
+    ``share`` of the way."""
     amplitude = _amplitudes(np.array([yaw[m - 1], yaw[0]]), np.array([pitch[m - 1], pitch[0]]))[0]
-    return MS_SLOPE_S_PER_DEG * amplitude + MS_INTERCEPT_S
+    return float(_saccade_durations(amplitude * (1.0 - share)))
 
 
 def _drift(motion: dict, count: int, rng: np.random.Generator) -> np.ndarray:
@@ -121,15 +132,28 @@ def _drift(motion: dict, count: int, rng: np.random.Generator) -> np.ndarray:
     return np.stack(columns, axis=1)
 
 
+def _toward_next_shares(motion: dict, durations_s: np.ndarray) -> np.ndarray:
+    """(n,) share of the jump to the next landing point each fixation drifts (0 without a fit)."""
+    fit = motion.get("toward_next")
+    if fit is None:
+        return np.zeros(len(durations_s))
+    return toward_next_share(fit["gain"], fit["time_constant_s"], durations_s)
+
+
 def render_gaze(
     events: np.ndarray, motion: dict, frames: int, rng: np.random.Generator, loop: bool = False
 ) -> np.ndarray:
     """(frames, 2) yaw, pitch (deg) of the gaze along (n, 3) events (duration s, x, y)."""
     yaw, pitch = device_to_angles(events[:, 1], events[:, 2])
     phase = rng.random()
-    starts, durations, saccades, used = _timeline(events, yaw, pitch, frames, phase, loop)
+    share = _toward_next_shares(motion, events[:, 0])
+    starts, durations, saccades, used = _timeline(events, yaw, pitch, frames, phase, loop, share)
     index = np.arange(used) if not loop else np.append(np.arange(used - 1), 0)
-    yaw, pitch = yaw[index], pitch[index]
+    base = np.stack([yaw, pitch], axis=1)
+    # per used event: the landing point, the next one (a loop's last event heads where event 0 does) and its share
+    following = np.append(index[1:], 1) if loop else np.minimum(index + 1, len(events) - 1)
+    heading = (base[following] - base[index]) * share[index][:, None]  # deg drifted towards the next landing
+    base = base[index]
     offset = int(np.floor(starts[0] * RATE_HZ))  # first rendered frame (<= 0)
     times = np.arange(offset, frames) / RATE_HZ
     landing = np.ceil(starts * RATE_HZ - 1e-9).astype(int) - offset  # rendered-frame index of each landing
@@ -140,16 +164,17 @@ def render_gaze(
     moved = np.cumsum(velocity, axis=0)
     event = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, used - 1)
     since = times - starts[event]
-    base = np.stack([yaw, pitch], axis=1)
     drift = moved - moved[np.minimum(landing[event], len(times) - 1)]
-    gaze = base[event] + drift
+    pace = np.clip(since / np.maximum(durations[event], 1e-9), 0.0, 1.0)[:, None]
+    gaze = base[event] + drift + heading[event] * pace
     leaving = np.minimum(np.ceil((starts + durations) * RATE_HZ - 1e-9).astype(int) - offset - 1, len(times) - 1)
     in_saccade = (since >= durations[event]) & (event < used - 1)
     if in_saccade.any():
         e = event[in_saccade]
-        origin = base[e] + moved[np.maximum(leaving[e], 0)] - moved[np.minimum(landing[e], len(times) - 1)]
-        share = saccade_profile((since[in_saccade] - durations[e]) / saccades[e])[:, None]
-        gaze[in_saccade] = (1 - share) * origin + share * base[e + 1]
+        random = moved[np.maximum(leaving[e], 0)] - moved[np.minimum(landing[e], len(times) - 1)]
+        origin = base[e] + random + heading[e]
+        share_done = saccade_profile((since[in_saccade] - durations[e]) / saccades[e])[:, None]
+        gaze[in_saccade] = (1 - share_done) * origin + share_done * base[e + 1]
     return gaze[-offset:]
 
 

@@ -19,10 +19,13 @@ segment at least ``MIN_SEGMENT_S``:
   pitch) inside fixations away from blinks, as an AR(1) process per axis with the residuals'
   empirical quantiles (heavy tails: micro-saccades), and how much its scale varies between
   5 s stretches (the log of its RMS, standard deviation over the segments' 5 s chunks: the
-  recordings alternate calm and busy stretches); the pupil's fluctuation around its slow
-  level (hippus) as its amplitude spectrum and robust spread (``hippus_fit``: gan.render draws
-  Gaussian noise with that spectrum, so its smoothness and strength are the recordings'); how
-  often a blink carries a gaze shift over ``COUPLED_SHIFT_DEG`` beyond chance.
+  recordings alternate calm and busy stretches); how far a fixation drifts towards the next
+  landing point before the saccade leaves (``fit_toward_next``: real eyes cover about a fifth of
+  the way between landing points by drift, so a saccade is shorter than the jump between them);
+  the pupil's fluctuation around its slow level (hippus) as its amplitude spectrum and robust
+  spread (``hippus_fit``: gan.render draws Gaussian noise with that spectrum, so its smoothness
+  and strength are the recordings'); how often a blink carries a gaze shift over
+  ``COUPLED_SHIFT_DEG`` beyond chance.
 """
 
 from __future__ import annotations
@@ -51,6 +54,8 @@ HIPPUS_PROBE = 200_000  # samples of the scale mixture the hippus fit calibrates
 CALIBRATION_ROUNDS = 4
 PULSE_SD_STEP = 0.05
 CALIBRATION_FRAMES = 36_000  # 10 min of simulated hippus per round
+TOWARD_TIME_CONSTANTS_S = np.round(np.arange(0.1, 4.0001, 0.05), 2)  # fit_toward_next's grid
+MIN_JUMP_DEG = 0.5  # fit_toward_next leaves out jumps shorter than this (no direction to drift in)
 
 
 @dataclass(frozen=True)
@@ -121,6 +126,29 @@ def _ar1(series: list[np.ndarray]) -> tuple[float, np.ndarray]:
     current = np.concatenate([s[1:] for s in series])
     phi = float(np.clip(np.dot(previous, current) / max(np.dot(previous, previous), 1e-12), -0.99, 0.99))
     return phi, current - phi * previous
+
+
+def fit_toward_next(jumps_deg: np.ndarray, durations_s: np.ndarray, along_deg: np.ndarray) -> dict:
+    """Least-squares fit of along = gain * jump * (1 - exp(-duration / time_constant)): how far (deg) each
+    fixation drifted towards the next landing point (its drift projected on the jump between the two
+    landing points) against that jump (deg) and the fixation's duration (s). The time constant is the
+    grid value of ``TOWARD_TIME_CONSTANTS_S`` with the least squared error, the gain its least-squares
+    value for it, held to [0, 1]; no fixations give gain 0."""
+    if not len(jumps_deg):
+        return {"gain": 0.0, "time_constant_s": float(TOWARD_TIME_CONSTANTS_S[0])}
+    best = (np.inf, 0.0, float(TOWARD_TIME_CONSTANTS_S[0]))
+    for tau in TOWARD_TIME_CONSTANTS_S:
+        x = jumps_deg * (1.0 - np.exp(-durations_s / tau))
+        gain = float(np.clip(x @ along_deg / max(x @ x, 1e-12), 0.0, 1.0))
+        error = float(np.mean((along_deg - gain * x) ** 2))
+        if error < best[0]:
+            best = (error, gain, float(tau))
+    return {"gain": round(best[1], 6), "time_constant_s": best[2]}
+
+
+def toward_next_share(gain: float, time_constant_s: float, durations_s: np.ndarray) -> np.ndarray:
+    """The share of the jump to the next landing point that fixations of ``durations_s`` cover by drift."""
+    return gain * (1.0 - np.exp(-np.asarray(durations_s) / time_constant_s))
 
 
 def hippus_fit(residuals: list[np.ndarray], near_blinks: list[np.ndarray], pulses_per_min: float = np.inf) -> dict:
@@ -201,23 +229,49 @@ def _robust_spread(values: np.ndarray) -> float:
     return 1.4826 * float(np.median(np.abs(values - np.median(values))))
 
 
+def _toward_next_samples(parts: list[Segment]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """fit_toward_next's samples: per fixation clear of blinks up to the next landing, with a jump of at least
+    ``MIN_JUMP_DEG``, the jump (deg), the duration (s) and the drift along the jump (deg, up to the last
+    frame before the saccade)."""
+    jumps, durations, along = [], [], []
+    for segment in parts:
+        yaw, pitch = device_to_angles(segment.frames[:, 0], segment.frames[:, 1])
+        gaze = np.stack([yaw, pitch], axis=1)
+        near = near_blink(segment.frames[:, 3] > 0.5, 1)
+        for first, stop, landing in zip(segment.landing[:-1], segment.leaving[:-1], segment.landing[1:]):
+            jump = gaze[landing] - gaze[first]
+            length = float(np.hypot(*jump))
+            if stop - first >= 3 and length >= MIN_JUMP_DEG and not near[first : landing + 1].any():
+                jumps.append(length)
+                durations.append((stop - first) / RATE_HZ)
+                along.append(float((gaze[stop - 1] - gaze[first]) @ jump) / length)
+    return np.array(jumps), np.array(durations), np.array(along)
+
+
 def fit_motion(parts: list[Segment]) -> dict:
     """The renderer's in-event motion fitted to the segments (module docstring); JSON-ready."""
+    toward = fit_toward_next(*_toward_next_samples(parts))
     drift = {"yaw": [], "pitch": []}
     residuals, near_blinks, shifts, chance, activity = [], [], [], [], []
     pulses, pulse_frames = 0, 0
     for segment in parts:
         frames = segment.frames
         yaw, pitch = device_to_angles(frames[:, 0], frames[:, 1])
+        gaze = np.stack([yaw, pitch], axis=1)
         blink = frames[:, 3] > 0.5
         near = near_blink(blink, 1)
         speed2 = np.zeros(len(frames))
         counted = np.zeros(len(frames), bool)
-        for first, stop in zip(segment.landing, segment.leaving):
+        following = np.append(segment.landing[1:], -1)
+        for first, stop, landing in zip(segment.landing, segment.leaving, following):
             if stop - first >= 3 and not near[first : stop + 1].any():
-                drift["yaw"].append(np.diff(yaw[first : stop + 1]))
-                drift["pitch"].append(np.diff(pitch[first : stop + 1]))
-                speed2[first:stop] = drift["yaw"][-1] ** 2 + drift["pitch"][-1] ** 2
+                steps = np.diff(gaze[first : stop + 1], axis=0)
+                if landing >= 0:  # the steady pace towards the next landing point is the renderer's, not drift
+                    share = toward_next_share(toward["gain"], toward["time_constant_s"], (stop - first) / RATE_HZ)
+                    steps = steps - (gaze[landing] - gaze[first]) * share / (stop - first)
+                drift["yaw"].append(steps[:, 0])
+                drift["pitch"].append(steps[:, 1])
+                speed2[first:stop] = np.sum(steps**2, axis=1)
                 counted[first:stop] = True
         for start in range(0, len(frames) - ACTIVITY_CHUNK + 1, ACTIVITY_CHUNK):
             chunk = slice(start, start + ACTIVITY_CHUNK)
@@ -241,6 +295,7 @@ def fit_motion(parts: list[Segment]) -> dict:
         phi, residual = _ar1(series)
         motion[f"drift_{axis}"] = {"phi": round(phi, 6), "residual_quantiles": _quantiles(residual)}
     motion["drift_activity_log_sd"] = round(float(np.std(activity)) if len(activity) > 1 else 0.0, 6)
+    motion["toward_next"] = toward
     pulse_rate = pulses / max(pulse_frames / RATE_HZ / 60, 1e-9)
     motion["hippus"] = hippus_fit(residuals, near_blinks, pulse_rate)
     coupled = float(np.mean(np.array(shifts) > COUPLED_SHIFT_DEG)) if shifts else 0.0

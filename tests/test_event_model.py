@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 import torch
 
-from gan import noise, render
+from gan import event_calibration, noise, render
 from gan.event_gan import EventGenerator
 from gan.event_mdn import COMPONENTS, ORDER, EventMDN
 from gan.event_sampling import NumpyEventGenerator, NumpyEventMDN, track
 from gan.sampling import Model
-from gan.scanpath import Segment, fixation_spans
+from gan.scanpath import Segment, fit_toward_next, fixation_spans, toward_next_share
 from gazeexport.core.gaze import angles_to_device, device_to_angles
 from helpers.tracks import make_hoppe
 
@@ -18,7 +18,7 @@ PUPIL = {"offset_mm": [2.0] + [0.1] * 15, "traits": 5, "range_mm": [1.6, 3.2], "
 BLINKS = {"interval_shape": 2.0, "durations_frames": [0, 0, 0, 4, 6, 4, 2], "log_rate": [np.log(25.0)] + [0.0] * 15}
 
 
-def motion(drift: float = 0.02, coupling: float = 0.5) -> dict:
+def motion(drift: float = 0.02, coupling: float = 0.5, toward: float = 0.5) -> dict:
     quantiles = np.linspace(-drift, drift, 201).tolist()
     return {
         "drift_yaw": {"phi": 0.5, "residual_quantiles": quantiles},
@@ -26,6 +26,7 @@ def motion(drift: float = 0.02, coupling: float = 0.5) -> dict:
         "drift_pitch": {"phi": 0.5, "residual_quantiles": quantiles},
         "hippus": {"amplitude": np.exp(-np.arange(65) / 5.0).tolist(), "std_mm": 0.05, "log_scale_sd": 0.5},
         "blink_coupling": {"probability": coupling},
+        "toward_next": {"gain": toward, "time_constant_s": 0.8},
     }
 
 
@@ -94,10 +95,55 @@ def test_saccades_follow_the_main_sequence_with_an_early_peak():
         yaw = np.array([0.0, amplitude])
         x, y = angles_to_device(yaw, np.zeros(2))
         events = np.stack([[1.0, 2.0], x, y], axis=1)
-        gaze = render.render_gaze(events, motion(drift=0.0), 180, np.random.default_rng(0))
+        gaze = render.render_gaze(events, motion(drift=0.0, toward=0.0), 180, np.random.default_rng(0))
         moving = np.flatnonzero((np.abs(gaze[:, 0]) > 1e-9) & (np.abs(gaze[:, 0] - amplitude) > 1e-9))
         expected = (render.MS_SLOPE_S_PER_DEG * amplitude + render.MS_INTERCEPT_S) * 60
         assert len(moving) == pytest.approx(expected, abs=1.0) and np.all(np.diff(moving) == 1)
+
+
+def test_fixations_drift_towards_the_next_landing_and_the_saccade_covers_the_rest():
+    yaw = np.array([0.0, 20.0])
+    x, y = angles_to_device(yaw, np.zeros(2))
+    events = np.stack([[1.0, 2.0], x, y], axis=1)
+    fit = motion(drift=0.0, toward=0.5)
+    gaze = render.render_gaze(events, fit, 240, np.random.default_rng(0))
+    share = float(toward_next_share(0.5, 0.8, 1.0))  # 0.5 (1 - exp(-1 / 0.8)) = 0.36 of the way in 1 s
+    fast = np.flatnonzero(np.diff(gaze[:, 0]) > 0.5)  # the saccade's frames (drift moves 0.12 deg a frame)
+    before, after = gaze[fast[0], 0], gaze[fast[-1] + 1, 0]
+    assert before == pytest.approx(20 * share, abs=0.5) and after == pytest.approx(20.0)  # within a frame
+    pace = np.diff(gaze[: fast[0], 0])
+    assert np.all(pace > 0) and np.ptp(pace[1:-1]) < 1e-9  # a steady pace, towards the next landing point
+    remaining = 20 * (1 - share)
+    expected = (render.MS_SLOPE_S_PER_DEG * remaining + render.MS_INTERCEPT_S) * 60
+    assert len(fast) + 1 == pytest.approx(expected, abs=1.5)  # the main sequence of what is left to cover
+    np.testing.assert_allclose(gaze[-30:, 0], 20.0, atol=1e-9)  # the last fixation has no next one to drift to
+
+
+def test_the_toward_next_fit_recovers_a_known_drift():
+    rng = np.random.default_rng(0)
+    jumps, durations = rng.uniform(1, 20, 3000), rng.uniform(0.1, 2.0, 3000)
+    along = toward_next_share(0.45, 0.9, durations) * jumps + rng.normal(0, 0.5, 3000)
+    fit = fit_toward_next(jumps, durations, along)
+    assert fit["gain"] == pytest.approx(0.45, abs=0.03) and fit["time_constant_s"] == pytest.approx(0.9, abs=0.15)
+    assert fit_toward_next(np.zeros(0), np.zeros(0), np.zeros(0))["gain"] == 0.0
+
+
+def test_the_landing_temperature_is_calibrated_to_the_data_spread():
+    rows = [np.array([[1.0, 0.2, 0.5], [1.0, 0.4, 0.5], [1.0, 0.6, 0.9]])]  # one 3-event piece of 3 s
+    np.testing.assert_allclose(
+        event_calibration.landing_spread(rows), [np.std([0.2, 0.4, 0.6]), np.std([0.5, 0.5, 0.9])]
+    )
+    assert np.isnan(event_calibration.landing_spread([rows[0][:2]])).all()  # no piece of 3 events
+    model = tiny_mdn()
+    labels = np.arange(40) * 6
+    wide = event_calibration.landing_spread(
+        list(model.generator.scanpaths(SCALE, labels, 60.0, np.random.default_rng(1)))
+    )
+    target = wide * np.array([0.9, 0.6])
+    temperature = event_calibration.calibrate(model.generator, SCALE, labels, target)
+    assert 0.3 < temperature[1] < temperature[0] < 1.0
+    made = model.generator.scanpaths(SCALE, labels, 60.0, np.random.default_rng(1), temperature=np.array(temperature))
+    np.testing.assert_allclose(event_calibration.landing_spread(list(made)), target, rtol=0.1)
 
 
 def test_renderer_physiological_bounds_and_determinism():
