@@ -1,4 +1,5 @@
-"""The event MDN's landing temperature: its free-running scanpaths spread as the training segments' do.
+"""Calibrating the event MDN through its own samples: landings that spread as the training segments' do,
+and blinks that carry gaze shifts as often as theirs.
 
 A mixture density network stopped early on held-out participants is broader than the data: fed its
 own draws, its chain wanders further within a few seconds than a person's gaze does (on the shipped
@@ -14,11 +15,30 @@ landing y in each piece of at least ``MIN_EVENTS`` events, and their medians. Th
 ``CHAIN_S`` scanpath per training segment, for that segment's label, from a fixed seed.
 The temperature of each axis is found by bisection in [``LOW``, ``HIGH``] (``ROUNDS`` rounds, both axes
 at once; each axis's spread rises with its own temperature).
+
+The blink coupling (gan.render.couple_blinks moves a blink, with some probability, onto a large saccade
+starting within 0.5 s): gan.scanpath.fit_motion estimates that probability from the share of the
+segments' blinks whose gaze shifts by more than gan.scanpath.COUPLED_SHIFT_DEG across the blink and the
+share of random instants that do, as if every blink could be moved. Not every blink finds a saccade
+near enough and clear of other blinks, so the rendered share fell short (47 % against the segments'
+70 % on the shipped joint model). ``calibrate_coupling`` finds the probability by bisection in [0, 1]
+(``ROUNDS`` rounds) at which rendered tracks (one ``CHAIN_S`` track for each of ``COUPLING_TRACKS``
+training segments' labels, fixed seeds) reach the segments' share (``blink_shift_share``), or 1 where
+even that falls short (the shipped models: 1, reaching 64 %).
 """
 
 from __future__ import annotations
 
+import copy
+from dataclasses import replace
+
 import numpy as np
+
+from gazeexport.core.gaze import device_to_angles
+from gazeexport.core.runs import runs
+
+from .event_sampling import track
+from .scanpath import COUPLED_SHIFT_DEG, RATE_HZ
 
 SPREAD_WINDOW_S = 5.0
 MIN_EVENTS = 3
@@ -26,6 +46,7 @@ CHAIN_S = 60.0
 LOW, HIGH = 0.3, 1.5
 ROUNDS = 10
 SEED = 7
+COUPLING_TRACKS = 120
 
 
 def landing_spread(rows: list[np.ndarray]) -> np.ndarray:
@@ -53,3 +74,47 @@ def calibrate(generator, scale: dict, labels: np.ndarray, target: np.ndarray) ->
         wide = landing_spread(list(rows)) > target
         high, low = np.where(wide, middle, high), np.where(wide, low, middle)
     return np.round((low + high) / 2, 3).tolist()
+
+
+def blink_shift_share(tracks: list[np.ndarray]) -> float:
+    """Share of the whole blinks of (T, 4) tracks (x, y, pupil, blink) whose gaze moves by more than
+    ``COUPLED_SHIFT_DEG`` from the frame before the blink to the frame after it; NaN without a blink."""
+    shifts = []
+    for frames in tracks:
+        yaw, pitch = device_to_angles(frames[:, 0], frames[:, 1])
+        starts, stops = runs(frames[:, 3] > 0.5)
+        whole = (starts > 0) & (stops < len(frames))
+        before, after = starts[whole] - 1, stops[whole]
+        shifts += np.hypot(yaw[after] - yaw[before], pitch[after] - pitch[before]).tolist()
+    return float(np.mean(np.array(shifts) > COUPLED_SHIFT_DEG)) if shifts else float("nan")
+
+
+def _rendered(model, labels: np.ndarray, motion: dict) -> list[np.ndarray]:
+    """One ``CHAIN_S`` track per label from ``model`` with its motion fit updated by ``motion`` (fixed seeds)."""
+    trial = copy.deepcopy(model.meta)
+    trial["motion"] |= motion
+    trial_model = replace(model, meta=trial)
+    frames = int(CHAIN_S * RATE_HZ)
+    return [track(trial_model, int(label), frames, SEED + k) for k, label in enumerate(labels)]
+
+
+def _bisect(measure, low: float, high: float, target: float) -> float:
+    """The value in [low, high] where the rising ``measure`` reaches ``target`` (``ROUNDS`` halvings), rounded
+    to 0.001; ``high`` when it falls short even there."""
+    if measure(high) <= target:
+        return high
+    for _ in range(ROUNDS):
+        middle = (low + high) / 2
+        low, high = (low, middle) if measure(middle) > target else (middle, high)
+    return round((low + high) / 2, 3)
+
+
+def calibrate_coupling(model, labels: np.ndarray, target: float) -> float:
+    """The blink-coupling probability at which ``model`` (gan.sampling.Model of an event model) renders
+    tracks for ``labels`` with the ``target`` blink_shift_share; 1 if even 1 gives less."""
+    coupling = model.meta["motion"]["blink_coupling"]
+
+    def share(probability: float) -> float:
+        return blink_shift_share(_rendered(model, labels, {"blink_coupling": coupling | {"probability": probability}}))
+
+    return _bisect(share, 0.0, 1.0, target)

@@ -36,6 +36,7 @@ from .data import labels_for
 from .event_data import checkpoint_meta, training_set
 from .event_sampling import MIN_LOG_STD, NumpyEventMDN
 from .models import LabelEmbedding
+from .sampling import Model
 
 HIDDEN = 64
 DROPOUT = 0.2
@@ -163,6 +164,11 @@ def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = Tr
     architecture["landing_temperature"] = temperature
     log(f"landing temperature x, y {temperature}: the segments' 5 s landing spread x, y {target.round(4).tolist()}")
     meta = checkpoint_meta(prepared, architecture, scale, config.condition, asdict(config))
+    coupling = meta["motion"]["blink_coupling"]
+    sampled = Model(config.condition, NumpyEventMDN(tensors, meta["architecture"]), None, meta)
+    chosen = segment_labels[np.linspace(0, len(segment_labels) - 1, event_calibration.COUPLING_TRACKS).astype(int)]
+    coupling["probability"] = event_calibration.calibrate_coupling(sampled, chosen, coupling["shift_fraction"])
+    log(f"blink coupling {coupling['probability']}: {coupling['shift_fraction']:.0%} of blinks shift the gaze")
     meta["training_nll"] = round(full, 5)
     if best.weights is not None:
         held = len(np.unique(prepared.owners[held_rows]))

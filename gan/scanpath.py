@@ -18,10 +18,11 @@ segment at least ``MIN_SEGMENT_S``:
 - In-fixation motion (``fit_motion``): the gaze's frame-to-frame velocity (deg/frame, yaw and
   pitch) inside fixations away from blinks, as an AR(1) process per axis with the residuals'
   empirical quantiles (heavy tails: micro-saccades), and how much its scale varies between
-  5 s stretches (the log of its RMS, standard deviation over the segments' 5 s chunks: the
-  recordings alternate calm and busy stretches); how far a fixation drifts towards the next
-  landing point before the saccade leaves (``fit_toward_next``: real eyes cover about a fifth of
-  the way between landing points by drift, so a saccade is shorter than the jump between them);
+  5 s stretches (``activity_spread``: the log of a chunk's median in-fixation step, standard
+  deviation over the segments' 5 s chunks: the recordings alternate calm and busy stretches);
+  how far a fixation drifts towards the next landing point before the saccade leaves
+  (``fit_toward_next``: real eyes cover about a fifth of the way between landing points by
+  drift, so a saccade is shorter than the jump between them);
   the pupil's fluctuation around its slow level (hippus) as its amplitude spectrum and robust
   spread (``hippus_fit``: gan.render draws Gaussian noise with that spectrum, so its smoothness
   and strength are the recordings'); how often a blink carries a gaze shift over
@@ -248,11 +249,33 @@ def _toward_next_samples(parts: list[Segment]) -> tuple[np.ndarray, np.ndarray, 
     return np.array(jumps), np.array(durations), np.array(along)
 
 
+def activity_spread(views: list[np.ndarray]) -> float:
+    """How much the gaze's in-fixation motion varies between stretches of (T, 4) animation-view frames: the
+    standard deviation over their ``ACTIVITY_CHUNK``-frame chunks (those with a quarter of their frames in
+    fixations clear of blinks) of the log of the chunk's median in-fixation step (deg); 0 with under two."""
+    typical = []
+    for frames in views:
+        yaw, pitch = device_to_angles(frames[:, 0], frames[:, 1])
+        near = near_blink(frames[:, 3] > 0.5, 1)
+        speed = np.zeros(len(frames))
+        counted = np.zeros(len(frames), bool)
+        for first, stop in zip(*fixation_spans(frames)):
+            if stop - first >= 3 and not near[first : stop + 1].any():
+                speed[first:stop] = np.hypot(np.diff(yaw[first : stop + 1]), np.diff(pitch[first : stop + 1]))
+                counted[first:stop] = True
+        for start in range(0, len(frames) - ACTIVITY_CHUNK + 1, ACTIVITY_CHUNK):
+            chunk = slice(start, start + ACTIVITY_CHUNK)
+            if counted[chunk].sum() > ACTIVITY_CHUNK // 4:
+                typical.append(np.median(speed[chunk][counted[chunk]]))
+    logs = np.log(np.array(typical)[np.array(typical) > 0]) if typical else np.zeros(0)
+    return float(np.std(logs)) if len(logs) > 1 else 0.0
+
+
 def fit_motion(parts: list[Segment]) -> dict:
     """The renderer's in-event motion fitted to the segments (module docstring); JSON-ready."""
     toward = fit_toward_next(*_toward_next_samples(parts))
     drift = {"yaw": [], "pitch": []}
-    residuals, near_blinks, shifts, chance, activity = [], [], [], [], []
+    residuals, near_blinks, shifts, chance = [], [], [], []
     pulses, pulse_frames = 0, 0
     for segment in parts:
         frames = segment.frames
@@ -260,8 +283,6 @@ def fit_motion(parts: list[Segment]) -> dict:
         gaze = np.stack([yaw, pitch], axis=1)
         blink = frames[:, 3] > 0.5
         near = near_blink(blink, 1)
-        speed2 = np.zeros(len(frames))
-        counted = np.zeros(len(frames), bool)
         following = np.append(segment.landing[1:], -1)
         for first, stop, landing in zip(segment.landing, segment.leaving, following):
             if stop - first >= 3 and not near[first : stop + 1].any():
@@ -271,12 +292,6 @@ def fit_motion(parts: list[Segment]) -> dict:
                     steps = steps - (gaze[landing] - gaze[first]) * share / (stop - first)
                 drift["yaw"].append(steps[:, 0])
                 drift["pitch"].append(steps[:, 1])
-                speed2[first:stop] = np.sum(steps**2, axis=1)
-                counted[first:stop] = True
-        for start in range(0, len(frames) - ACTIVITY_CHUNK + 1, ACTIVITY_CHUNK):
-            chunk = slice(start, start + ACTIVITY_CHUNK)
-            if counted[chunk].sum() > ACTIVITY_CHUNK // 4 and speed2[chunk][counted[chunk]].mean() > 0:
-                activity.append(0.5 * np.log(speed2[chunk][counted[chunk]].mean()))
         residuals.append(frames[:, 2] - segment.slow_pupil())
         away = ~near_blink(blink, int(rich_features.PULSE_S * RATE_HZ))
         pulses += rich_features.pulses(frames[:, 2], away)
@@ -294,7 +309,7 @@ def fit_motion(parts: list[Segment]) -> dict:
     for axis, series in drift.items():
         phi, residual = _ar1(series)
         motion[f"drift_{axis}"] = {"phi": round(phi, 6), "residual_quantiles": _quantiles(residual)}
-    motion["drift_activity_log_sd"] = round(float(np.std(activity)) if len(activity) > 1 else 0.0, 6)
+    motion["drift_activity_log_sd"] = round(activity_spread([segment.frames for segment in parts]), 6)
     motion["toward_next"] = toward
     pulse_rate = pulses / max(pulse_frames / RATE_HZ / 60, 1e-9)
     motion["hippus"] = hippus_fit(residuals, near_blinks, pulse_rate)

@@ -146,6 +146,33 @@ def test_the_landing_temperature_is_calibrated_to_the_data_spread():
     np.testing.assert_allclose(event_calibration.landing_spread(list(made)), target, rtol=0.1)
 
 
+def test_blink_coupling_is_calibrated_on_what_the_renderer_makes():
+    frames = np.zeros((300, 4))
+    frames[:, :2] = 0.5
+    frames[100:110, 3] = frames[200:210, 3] = 1
+    frames[110:, 0] = 0.7  # the first blink carries a shift of about 12 degrees, the second none
+    assert event_calibration.blink_shift_share([frames]) == 0.5
+    tiny = tiny_mdn()
+    model = Model(
+        "joint", tiny.generator, None, tiny.meta | {"blinks": BLINKS | {"durations_frames": [0] * 12 + [4, 8, 4]}}
+    )
+    labels = np.arange(6) * 40
+    assert event_calibration.calibrate_coupling(model, labels, 0.0) == 0.0  # no shift wanted: never moved
+    assert event_calibration.calibrate_coupling(model, labels, 1.0) == 1.0  # out of reach: always moved
+
+    def share(probability: float) -> float:
+        meta = model.meta | {"motion": motion(coupling=probability)}
+        made = Model("joint", model.generator, None, meta)
+        return event_calibration.blink_shift_share(
+            [track(made, int(label), 3600, 7 + k) for k, label in enumerate(labels)]
+        )
+
+    low, high = share(0.0), share(1.0)
+    assert low < high  # coupling moves blinks onto large saccades
+    middle = event_calibration.calibrate_coupling(model, labels, (low + high) / 2)
+    assert 0.0 < middle < 1.0 and low < share(middle) < high
+
+
 def test_renderer_physiological_bounds_and_determinism():
     model = tiny_mdn()
     frames = track(model, 100, 3601, seed=4)

@@ -34,7 +34,7 @@ from gazeexport.core.errors import InputError
 
 from .. import baseline, figures, realism_report
 from ..classifier import participant_folds, random_split
-from ..data import labels_for, load_recordings, make_windows
+from ..data import WELL_TRACKED, labels_for, load_recordings, make_windows
 from ..events import RATE_HZ
 from ..labels import TRAITS, class_bins, code, joint_class
 from ..sampling import Model, sample, sample_windows
@@ -196,12 +196,13 @@ def _realism_sources(
 def _traces(
     recordings, models: dict[str, Model], others: dict[str, Model], config: EvalConfig
 ) -> dict[str, np.ndarray]:
-    """``TRACE_S`` of a recording (the first stretch without a long loss, from the first recording that has
-    one) and of each joint model (the recording's code, the config's seed), all in the animation view."""
+    """``TRACE_S`` of a recording (the middle one of its stretches with no tracker loss at all, from the first
+    recording that has one) and of each joint model (the recording's code, the config's seed), all in the
+    animation view."""
     frames = int(TRACE_S * RATE_HZ)
     result = {}
     for recording in recordings:
-        clear = np.flatnonzero(np.convolve(~recording.excluded, np.ones(frames), "valid") == frames)
+        clear = np.flatnonzero(np.convolve(~recording.excluded_by(WELL_TRACKED), np.ones(frames), "valid") == frames)
         if len(clear):
             start = clear[len(clear) // 2]
             name = f"participant {recording.participant} ({code(recording.bins)})"
