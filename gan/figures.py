@@ -21,12 +21,14 @@ from .labels import BIN_LETTERS  # noqa: E402
 COLOURS = ("tab:blue", "tab:green", "tab:red")
 BIN_NAMES = ("low", "medium", "high")
 DPI = 72
+TRACE_DPI = 100  # traces: at least 1600 x 600 pixels, readable without zooming
+TRACE_WIDTH_IN, TRACE_MIN_HEIGHT_IN, TRACE_ROW_IN = 16.0, 6.0, 2.4
 CHANNELS = {"x": 0, "y": 1, "pupil (mm)": 2}
 
 
-def _png(figure) -> bytes:
+def _png(figure, dpi: int = DPI) -> bytes:
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=DPI, metadata={"Software": None})
+    figure.savefig(buffer, format="png", dpi=dpi, metadata={"Software": None})
     plt.close(figure)
     return buffer.getvalue()
 
@@ -137,7 +139,8 @@ def event_histograms(samples: dict, units: dict) -> bytes:
 def traces(tracks: dict[str, np.ndarray], times: dict[str, np.ndarray] | None = None) -> bytes:
     """Per source (rows), a stretch of (T, 4) frames (x, y, pupil mm, blink) over time: x and y (left),
     pupil (right), blinks shaded. ``times``: each source's (T,) seconds (default: 60 Hz frames from 0)."""
-    figure, axes = plt.subplots(len(tracks), 2, figsize=(12, 1.9 * len(tracks)), sharex=True, squeeze=False)
+    height = max(TRACE_MIN_HEIGHT_IN, TRACE_ROW_IN * len(tracks))
+    figure, axes = plt.subplots(len(tracks), 2, figsize=(TRACE_WIDTH_IN, height), sharex=True, squeeze=False)
     for row, (name, frames) in enumerate(tracks.items()):
         seconds = times[name] if times else np.arange(len(frames)) / RATE_HZ
         gaze, pupil = axes[row]
@@ -149,9 +152,12 @@ def traces(tracks: dict[str, np.ndarray], times: dict[str, np.ndarray] | None = 
         pupil.set_ylabel("pupil (mm)", fontsize=8)
         for axis in (gaze, pupil):
             closed = frames[:, 3] > 0.5
-            axis.fill_between(seconds, 0, 1, where=closed, transform=axis.get_xaxis_transform(), color="0.8", lw=0)
-    axes[0, 0].legend(loc="upper right", fontsize=7)
+            shaded = "blink" if axis is gaze else None
+            axis.fill_between(
+                seconds, 0, 1, where=closed, transform=axis.get_xaxis_transform(), color="0.8", lw=0, label=shaded
+            )
+    axes[0, 0].legend(loc="upper right", fontsize=9)
     axes[-1, 0].set_xlabel("time (s)")
     axes[-1, 1].set_xlabel("time (s)")
     figure.tight_layout()
-    return _png(figure)
+    return _png(figure, TRACE_DPI)

@@ -36,7 +36,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from gazeexport.core.atomic import write_files
-from gazeexport.core.errors import InputError
+from gazeexport.core.errors import InputError, missing_extra
 from gazeexport.core.files import read_regular, shown
 from gazeexport.core.parsing import parse_duration, parse_seed
 from gazeexport.jobs import CharacterChoice, Motion, Outputs, planned_paths, sample
@@ -240,7 +240,7 @@ def _connect(address: str):
     try:
         from distributed import Client
     except ImportError as error:
-        raise InputError(f"--cluster needs Dask distributed (pip install 'gazeexport[cluster]'): {error}") from None
+        raise missing_extra("--cluster needs Dask distributed", "cluster", error) from None
     try:
         return Client(address, timeout=10)
     except (OSError, TimeoutError, ValueError) as error:

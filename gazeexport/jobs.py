@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from gazeexport.core.atomic import check_writable, write_files
-from gazeexport.core.errors import InputError
+from gazeexport.core.errors import InputError, missing_extra
 from gazeexport.core.files import shown
 from gazeexport.core.track import GazeTrack
 from gazeexport.formats.suffixes import (
@@ -333,7 +333,7 @@ def train(
         from gan.train import TrainConfig
         from gan.train import train as train_paper
     except ImportError as error:
-        raise InputError(f"training needs torch and tqdm (pip install 'gazeexport[train]'): {error}") from None
+        raise missing_extra("training needs torch and tqdm", "train", error) from None
     step_option = {"steps": steps} if steps else {}
     if kind == "paper":
         stem = train_paper(
@@ -355,9 +355,7 @@ def evaluate(data: Path, model: str | None, output: Path, force: bool, log: Log,
         from gan.evaluation import evaluate as run_evaluation
         from gan.sampling import SHIPPED_SETS, load_model, model_path
     except ImportError as error:
-        raise InputError(
-            f"evaluation needs torch, tqdm and matplotlib (pip install 'gazeexport[train,eval]'): {error}"
-        ) from None
+        raise missing_extra("evaluation needs torch, tqdm, matplotlib and scikit-learn", "train,eval", error) from None
     from gazeexport.core.atomic import check_folder_writable, write_folder
 
     check_folder_writable(output, force)
@@ -400,6 +398,6 @@ def _trace_png(track: GazeTrack, name: str) -> bytes:
     try:
         from gan import figures
     except ImportError as error:
-        raise InputError(f"plots need matplotlib (pip install 'gazeexport[plot]'): {error}") from None
+        raise missing_extra("plots need matplotlib", "plot", error) from None
     frames = np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1)
     return figures.traces({name: frames}, {name: track.time - track.time[0]})

@@ -36,7 +36,7 @@ def test_plot_and_sample_plot_write_a_png(tmp_path, capsys):
     status, out, _ = run(capsys, "plot", str(write_track_csv(tmp_path)), "-o", str(tmp_path / "trace.png"))
     assert status == 0 and "wrote" in out
     image = imread(tmp_path / "trace.png")
-    assert image.ndim == 3 and image.shape[1] > 2 * image.shape[0]  # one row: gaze beside pupil
+    assert image.ndim == 3 and image.shape[0] >= 600 and image.shape[1] >= 1600  # readable as it opens
     status, _, _ = run(
         capsys, "sample", "--ocean", "HMLHL", "--duration", "5s", "--plot", "-o", str(tmp_path / "s.glb")
     )
@@ -58,3 +58,20 @@ def test_bad_plot_requests_get_one_line(tmp_path, capsys):
         status, _, err = run(capsys, *arguments)
         assert status == 2 and expected in err and err.count("\n") == 1, err
     assert not list(tmp_path.glob("*.png")) and not list(tmp_path.glob("*.jpg"))
+
+
+def test_without_matplotlib_the_error_says_how_to_install_it_from_the_checkout(tmp_path, capsys, monkeypatch):
+    import sys
+    import tomllib
+    from pathlib import Path
+
+    import gan
+
+    monkeypatch.setitem(sys.modules, "gan.figures", None)  # as if matplotlib were not installed
+    monkeypatch.delattr(gan, "figures", raising=False)
+    status, _, err = run(capsys, "plot", str(write_track_csv(tmp_path)), "-o", str(tmp_path / "trace.png"))
+    assert status == 2 and err.count("\n") == 1
+    assert "in the gazeexport checkout: .venv/bin/pip install -e '.[plot]'" in err
+    pyproject = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
+    assert "matplotlib" in " ".join(pyproject["project"]["optional-dependencies"]["plot"])  # the extra it names
+    assert not list(tmp_path.glob("*.png"))
