@@ -167,3 +167,14 @@ def test_a_mesh_node_given_as_a_matrix_is_written_as_trs_when_its_weights_are_ke
     assert eyelids in keyed  # glTF forbids animating a node that has a matrix
     node = out.document["nodes"][eyelids]
     assert "matrix" not in node and node["translation"] == [0, 0, 0] and node["scale"] == [1, 1, 1]
+
+
+def test_a_character_that_is_no_vrm_is_not_written_as_vrm(reference_glb, capsys):
+    folder, _, _ = reference_glb
+    track = write_track_csv(folder)
+    before = sorted(p.name for p in folder.iterdir())
+    code = main(["export", str(track), "--rig", str(folder / "ref.glb"), "-o", str(folder / "out.vrm")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "ref.glb is no VRM model" in err and "write it as .glb" in err
+    assert sorted(p.name for p in folder.iterdir()) == before
+    assert main(["export", str(track), "--rig", str(folder / "ref.glb"), "-o", str(folder / "out.glb")]) == 0

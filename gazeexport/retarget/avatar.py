@@ -23,6 +23,8 @@ from .mapping import Character, character_for
 from .motion import retarget
 from .scene import Scene
 
+VRM_EXTENSIONS = frozenset({"VRM", "VRMC_vrm"})
+
 
 @dataclass(frozen=True)
 class Avatar:
@@ -37,8 +39,15 @@ class Avatar:
     def is_usd(self) -> bool:
         return suffix(self.path) in USD
 
+    @property
+    def is_vrm(self) -> bool:
+        """The file declares a VRM model (VRM 0.x's or VRM 1.0's document extension)."""
+        return bool(VRM_EXTENSIONS & set(self.scene.extensions))
+
     def output_suffixes(self) -> set[str]:
-        return same_container(self.path)
+        """What the copy may be called: the same kind of file, and .vrm only for a VRM character."""
+        allowed = same_container(self.path)
+        return allowed if self.is_vrm else allowed - {".vrm"}
 
     def default_output(self, label: str) -> Path:
         """``<avatar stem>_<label>`` in the current folder: the avatar's suffix, .usda (a layer) for USD."""
@@ -135,6 +144,11 @@ def avatar_files(
 ) -> dict[Path, bytes]:
     """The output files: the character with the track's gaze as one animation named after
     ``output`` (glTF), or the animation layer over it (USD; ``flatten``: composed into one file)."""
+    if output.suffix.lower() == ".vrm" and not avatar.is_vrm:
+        raise InputError(
+            f"{output.name}: {avatar.path.name} is no VRM model (no VRM or VRMC_vrm extension), so its copy is not a "
+            f".vrm; write it as {' or '.join(sorted(avatar.output_suffixes()))}"
+        )
     if output.suffix.lower() not in avatar.output_suffixes():
         raise InputError(
             f"a {avatar.path.suffix} character is written as {' or '.join(sorted(avatar.output_suffixes()))}, not "
