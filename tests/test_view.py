@@ -105,6 +105,8 @@ def test_the_page_plays_two_codes_as_the_server_sampled_them(server):
     report = json.loads(run.stdout)
     assert report["errors"] == []
     assert report["results"]["A"]["code"] == "HMLHL" and report["results"]["B"]["code"] == "LHHLH"
+    assert report["results"]["A"]["family"] == "event MDN" and report["results"]["B"]["family"] == "paper cGAN"
+    assert "(paper cGAN), seed 1" in report["messages"]["B"]  # the page names the kind of network
     assert min(report["played"].values()) > 0.2  # both loop on their own
     rig = load_rig("reference")
     for name in ("A", "B"):

@@ -72,6 +72,7 @@ class Clips:
             "id": clip_id,
             "code": sampled.condition.code,
             "model": sampled.condition.model,
+            "family": sampled.family,  # the kind of network, as sample's log line names it
             "files": {fmt: name for fmt, (name, _) in kept.items()},
             "play": "avatar" if "avatar" in files else "glb",  # what the page loads
             "track": {name: getattr(track, name).tolist() for name in ("time", "x", "y", "pupil_mm", "blink")},

@@ -6,7 +6,8 @@
 //   ocean, seed, duration (s) and model. A and B are generated (Generate, as the page's form
 //   does), left playing for a moment, then each eye's local rotation is read at each time; then
 //   "bad" is generated in panel A and the message the page shows is read.
-// Prints one JSON object: {"client", "results": {A, B} (the server's answers), "rotations":
+// Prints one JSON object: {"client", "results": {A, B} (the server's answers), "messages": {A, B} (what
+// each panel says once its clip plays), "rotations":
 //   {A: [{LeftEye: [x,y,z,w], RightEye: [...]}, ...], B: [...]}, "played": {A: seconds, B: ...},
 //   "bad": {text, error}, "errors": [console and page errors before the bad request]}.
 // Exit code 1 with a message on stderr when the page cannot be driven (60 s timeout).
@@ -38,6 +39,7 @@ try {
   for (const name of ['A', 'B']) {
     results[name] = await page.evaluate(([n, q]) => window.gazeexportView.generate(n, q), [name, plan[name]]);
   }
+  const messages = await page.evaluate(() => ({ A: window.gazeexportView.message('A').text, B: window.gazeexportView.message('B').text }));
   const started = await page.evaluate(() => ({ A: window.gazeexportView.now('A'), B: window.gazeexportView.now('B') }));
   await page.waitForTimeout(700);
   const played = await page.evaluate((s) => ({ A: window.gazeexportView.now('A') - s.A, B: window.gazeexportView.now('B') - s.B }), started);
@@ -50,7 +52,7 @@ try {
   await page.evaluate((q) => window.gazeexportView.generate('A', q), plan.bad);
   const bad = await page.evaluate(() => window.gazeexportView.message('A'));
   const client = `Chromium ${browser.version()}`;
-  process.stdout.write(JSON.stringify({ client, results, rotations, played, bad, errors: clean }));
+  process.stdout.write(JSON.stringify({ client, results, messages, rotations, played, bad, errors: clean }));
 } finally {
   clearTimeout(timer);
   await browser.close();

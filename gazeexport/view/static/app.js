@@ -7,6 +7,7 @@ import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 const TRAITS = ['O', 'C', 'E', 'A', 'N'];
 const DEFAULT_CODES = { A: 'HMLHL', B: 'LHHLH' };
 const TRACE_COLOURS = { x: '#1f77b4', y: '#ff7f0e', pupil_mm: '#222' };
+const PUPIL_SCALE_MM = [1.5, 6]; // the trace's pupil axis: the default model's range (1.7-5.8 mm) fits
 
 class Panel {
   constructor(name) {
@@ -66,7 +67,8 @@ class Panel {
     }
     const gltf = await new GLTFLoader().loadAsync(`/api/clip/${result.id}.${result.play}`);
     this.show(gltf, result);
-    this.say(`${result.code} from the ${result.model} model, seed ${query.seed}: ${result.track.time.at(-1).toFixed(1)} s`);
+    const made = `${result.code} from the ${result.model} model (${result.family}), seed ${query.seed}`;
+    this.say(`${made}: ${result.track.time.at(-1).toFixed(1)} s`);
     return result;
   }
 
@@ -151,9 +153,9 @@ class Panel {
     for (let i = 0; i < track.time.length; i++) {
       if (track.blink[i]) g.fillRect(px(track.time[i]), 0, Math.max(1, width / track.time.length), height);
     }
-    const lo = Math.min(...track.pupil_mm);
-    const hi = Math.max(...track.pupil_mm, lo + 0.1);
-    const scales = { x: (v) => v, y: (v) => v, pupil_mm: (v) => (v - lo) / (hi - lo) };
+    const [lo, hi] = PUPIL_SCALE_MM; // one scale for both panels, so A and B compare
+    const clamp = (v) => Math.min(1, Math.max(0, v));
+    const scales = { x: clamp, y: clamp, pupil_mm: (v) => clamp((v - lo) / (hi - lo)) };
     for (const [channel, colour] of Object.entries(TRACE_COLOURS)) {
       g.strokeStyle = colour;
       g.beginPath();
@@ -163,8 +165,13 @@ class Panel {
       });
       g.stroke();
     }
-    g.fillStyle = '#222';
-    g.fillText(`x, y (0-1), pupil ${lo.toFixed(1)}-${hi.toFixed(1)} mm; blinks grey`, 4, 12);
+    let left = 4; // the key: each label in its line's colour
+    for (const [label, colour] of [['x (0-1)', TRACE_COLOURS.x], ['y (0-1)', TRACE_COLOURS.y],
+      [`pupil (${lo}-${hi} mm)`, TRACE_COLOURS.pupil_mm], ['blink', '#999']]) {
+      g.fillStyle = colour;
+      g.fillText(label, left, 12);
+      left += g.measureText(label).width + 10;
+    }
   }
 
   eyeRotations(time) {
