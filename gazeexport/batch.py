@@ -24,6 +24,7 @@ whose files are all there with those hashes is not redone.
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import io
 import json
@@ -35,6 +36,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from gazeexport.batch_workers import ClusterRun, LocalRun, Stopped, remove_partials, signals_stop
 from gazeexport.core.atomic import write_files
 from gazeexport.core.errors import InputError, missing_extra
 from gazeexport.core.files import read_regular, shown
@@ -198,15 +200,46 @@ def run_batch(
         else:
             todo.append(row)
     log(f"{len(rows)} rows: {len(rows) - len(todo)} already done, {len(todo)} to make, {len(bad)} bad")
-    results = _on_cluster(todo, outdir, _connect(cluster)) if cluster else _on_cores(todo, outdir, jobs)
-    for row, record in _progress(results, len(todo)):
-        records[row.name] = record
-        if "error" in record:
-            log(f"manifest line {row.line} ({row.name}): {record['error']}")
+    make = functools.partial(run_row, outdir=str(outdir))
+    run = ClusterRun(todo, make, _connect(cluster)) if cluster else LocalRun(todo, make, _workers(jobs, todo))
+
+    def record(row: Row, result: dict) -> None:
+        records[row.name] = result
+        if "error" in result:
+            log(f"manifest line {row.line} ({row.name}): {result['error']}")
         write_files({summary_path: _summary_bytes(records)}, force=True)
+
+    try:
+        with signals_stop():
+            for row, result in _progress(run.finished(), len(todo)):
+                record(row, result)
+    except Stopped as stopped:
+        try:
+            with signals_stop():  # a second signal ends the workers at once
+                for row, result in run.stop():
+                    record(row, result)
+        except Stopped:
+            run.kill()
+            remove_partials(outdir)
+        write_files({summary_path: _summary_bytes(records)}, force=True)
+        made = sum(row.name in records and "outputs" in records[row.name] for row in todo)
+        raise BatchStopped(stopped.status, made, len(todo) - made) from None
     write_files({summary_path: _summary_bytes(records)}, force=True)
     failed = sum("error" in record for record in records.values())
     return records, failed
+
+
+class BatchStopped(Exception):
+    """A batch stopped by Ctrl-C or SIGTERM after recording every finished row: ``status`` (130 or 143), rows
+    ``made`` this run and rows ``left`` (not started, cancelled or killed)."""
+
+    def __init__(self, status: int, made: int, left: int):
+        super().__init__(f"stopped: {made} done, {left} not started; rerun to resume")
+        self.status, self.made, self.left = status, made, left
+
+
+def _workers(jobs: int | None, rows: list) -> int:
+    return min(jobs or os.cpu_count() or 1, max(1, len(rows)))
 
 
 def _previous(path: Path) -> dict:
@@ -223,18 +256,6 @@ def _summary_bytes(records: dict) -> bytes:
     return (json.dumps(ordered, indent=1) + "\n").encode()
 
 
-def _on_cores(rows: list[Row], outdir: Path, jobs: int | None) -> Iterator[tuple[Row, dict]]:
-    """Rows on local worker processes (each imports once and makes many clips)."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    workers = min(jobs or os.cpu_count() or 1, max(1, len(rows)))
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(run_row, row, str(outdir)): row for row in rows}
-        for future in as_completed(futures):
-            yield futures[future], future.result()
-
-
 def _connect(address: str):
     """A client of the running Dask scheduler at ``address``; InputError when it is not there."""
     try:
@@ -245,16 +266,6 @@ def _connect(address: str):
         return Client(address, timeout=10)
     except (OSError, TimeoutError, ValueError) as error:
         raise InputError(f"cannot reach the Dask scheduler at {address}: {error}") from None
-
-
-def _on_cluster(rows: list[Row], outdir: Path, client) -> Iterator[tuple[Row, dict]]:
-    """Rows as tasks on a Dask cluster (its workers need gazeexport and OUTDIR's file system)."""
-    from distributed import as_completed
-
-    with client:
-        futures = {client.submit(run_row, row, str(outdir), pure=False): row for row in rows}
-        for future in as_completed(futures):
-            yield futures[future], future.result()
 
 
 def _progress(results: Iterator[tuple[Row, dict]], total: int) -> Iterator[tuple[Row, dict]]:

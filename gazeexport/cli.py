@@ -369,10 +369,15 @@ def view(rig_name, profile, maps, port, no_browser) -> None:
 )
 def batch(manifest, outdir, jobs, cluster) -> int:
     """Many clips from a manifest CSV (columns name, ocean, duration, seed, rig, format, loop; see the README),
-    in parallel; an interrupted batch resumes with the same command; exit 1 if a row failed."""
-    from gazeexport.batch import run_batch
+    in parallel; an interrupted batch resumes with the same command; exit 1 if a row failed; Ctrl-C or SIGTERM
+    lets running rows end, records them and exits 130 or 143 (a second one ends the workers at once)."""
+    from gazeexport.batch import BatchStopped, run_batch
 
-    records, failed = run_batch(manifest, outdir, jobs, cluster, click.echo)
+    try:
+        records, failed = run_batch(manifest, outdir, jobs, cluster, click.echo)
+    except BatchStopped as stopped:  # Ctrl-C or SIGTERM: every finished row is in batch.json
+        click.echo(f"gazeexport batch: {stopped}", err=True)
+        return stopped.status
     click.echo(f"{len(records) - failed} rows done, {failed} failed; summary in {outdir / 'batch.json'}")
     return 1 if failed else 0
 

@@ -134,3 +134,68 @@ def test_an_unreachable_cluster_is_one_line(tmp_path, capsys):
     )
     err = capsys.readouterr().err
     assert status == 2 and "cannot reach the Dask scheduler" in err and err.count("\n") == 1
+
+
+def _stop_mid_batch(tmp_path: Path, signals: list[int]) -> tuple[int, str, dict, Path, list[int]]:
+    """Start a 40-row batch on 2 local workers, wait for its first recorded row, send ``signals`` to the
+    batch (the first one, then the rest a moment later); (exit status, stderr, batch.json, OUTDIR, worker pids)."""
+    import os
+    import subprocess
+    import sys
+    import time
+
+    import psutil
+
+    rows = "".join(f"clip{k},HMLHL,10m,{k},glb,\n" for k in range(40))  # about 0.4 s a row
+    manifest = write(tmp_path, "name,ocean,duration,seed,format,loop\n" + rows)
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "gazeexport", "batch", str(manifest), "-o", str(out), "--jobs", "2"]
+    batch = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (out / "batch.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    workers = [child.pid for child in psutil.Process(batch.pid).children(recursive=True)]
+    for k, number in enumerate(signals):
+        if k:
+            time.sleep(0.3)
+        os.kill(batch.pid, number)
+    _, err = batch.communicate(timeout=60)
+    return batch.returncode, err, json.loads((out / "batch.json").read_text()), out, workers
+
+
+def _assert_clean_stop(err: str, record: dict, out: Path, workers: list[int]) -> None:
+    import re
+
+    import psutil
+
+    made = [name for name, row in record.items() if "outputs" in row]
+    found = re.search(r"stopped: (\d+) done, (\d+) not started; rerun to resume", err)
+    assert found and int(found[1]) == len(made) and int(found[1]) + int(found[2]) == 40, err
+    assert 1 <= len(made) < 40  # it stopped mid-batch, and what it finished is recorded
+    for name in made:
+        for path, digest in record[name]["outputs"].items():
+            assert hashlib.sha256((out / path).read_bytes()).hexdigest() == digest
+    assert sorted(p.name for p in out.iterdir()) == sorted(["batch.json", *(f"{name}.glb" for name in made)])
+    assert not list(out.rglob("*.part"))  # no temporary file left
+    assert workers and not any(psutil.pid_exists(pid) and psutil.Process(pid).status() != "zombie" for pid in workers)
+
+
+def test_ctrl_c_stops_a_batch_cleanly_and_records_every_finished_row(tmp_path):
+    import signal
+
+    status, err, record, out, workers = _stop_mid_batch(tmp_path, [signal.SIGINT])
+    assert status == 130
+    _assert_clean_stop(err, record, out, workers)
+
+
+def test_sigterm_stops_a_batch_cleanly_and_a_second_signal_ends_it_at_once(tmp_path):
+    import signal
+
+    (tmp_path / "term").mkdir()
+    status, err, record, out, workers = _stop_mid_batch(tmp_path / "term", [signal.SIGTERM])
+    assert status == 143
+    _assert_clean_stop(err, record, out, workers)
+    (tmp_path / "twice").mkdir()
+    status, err, record, out, workers = _stop_mid_batch(tmp_path / "twice", [signal.SIGINT, signal.SIGINT])
+    assert status == 130
+    _assert_clean_stop(err, record, out, workers)

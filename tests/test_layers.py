@@ -21,7 +21,7 @@ LAYERS = {  # layer -> module prefixes (the longest matching prefix decides)
         "gazeexport.retarget",
         "gazeexport.validate",
     ),
-    "jobs": ("gazeexport.jobs", "gazeexport.batch"),
+    "jobs": ("gazeexport.jobs", "gazeexport.batch", "gazeexport.batch_workers"),
     "view": ("gazeexport.view",),
     "cli": ("gazeexport.cli", "gazeexport.__main__"),
 }
