@@ -200,7 +200,7 @@ def run_batch(
         else:
             todo.append(row)
     log(f"{len(rows)} rows: {len(rows) - len(todo)} already done, {len(todo)} to make, {len(bad)} bad")
-    make = functools.partial(run_row, outdir=str(outdir))
+    make = functools.partial(run_row, outdir=str(outdir.resolve()))  # a cluster's workers have their own cwd
     run = ClusterRun(todo, make, _connect(cluster)) if cluster else LocalRun(todo, make, _workers(jobs, todo))
 
     def record(row: Row, result: dict) -> None:
