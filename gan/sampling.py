@@ -8,7 +8,8 @@ Two kinds of checkpoint, told apart by their metadata's architecture:
   cGAN, gaze and pupil from its generator windows stitched seamlessly (gan.generate).
 Blinks come from the checkpoint's blink model (gan.blinks) in both. Each set holds ``joint``
 and one model per trait (``O`` ... ``N``). Tracks are at the data's 60 Hz; durations above
-``MAX_DURATION_S`` are refused (memory and time grow linearly: split longer clips).
+``MAX_TRACK_S`` (gazeexport.core.limits: what can be animated) are refused (memory and time grow
+linearly: split longer clips).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from threadpoolctl import threadpool_limits
 
 from gazeexport.core.errors import InputError
 from gazeexport.core.files import shown
+from gazeexport.core.limits import MAX_TRACK_S
 from gazeexport.core.rates import RATE_HZ
 from gazeexport.core.track import GazeTrack
 
@@ -38,7 +40,6 @@ SHIPPED = SHIPPED_SETS["events"]
 EVENT_MODELS = {"event-mdn": NumpyEventMDN, "event-cgan": NumpyEventGenerator}  # architecture.model -> numpy class
 # architecture.model -> how logs name the kind of network
 FAMILIES = {"event-mdn": "event MDN", "event-cgan": "event GAN", "durupinar-cgan-1d": "paper cGAN"}
-MAX_DURATION_S = 2 * 3600.0
 
 
 @dataclass(frozen=True)
@@ -153,8 +154,8 @@ def sample_code(
 def sample(model: Model, label: int, duration_s: float, seed: int, loop: bool = False) -> GazeTrack:
     """A duration_s track (60 Hz, time from 0) for one class label of a loaded model; ``loop``
     (event model only): the last frame equals the first and leads into it like any other."""
-    if not 0 < duration_s <= MAX_DURATION_S:
-        raise InputError(f"duration must be more than 0 s and at most {MAX_DURATION_S:g} s, not {duration_s:g} s")
+    if not 0 < duration_s <= MAX_TRACK_S:
+        raise InputError(f"duration must be more than 0 s and at most {MAX_TRACK_S:g} s, not {duration_s:g} s")
     classes = model.meta["architecture"]["classes"]
     if not 0 <= label < classes:
         raise InputError(f"label {label} is outside the model's {classes} classes")
