@@ -24,6 +24,7 @@ from gazeexport.core.errors import InputError
 from gazeexport.core.filter import filter_gaze
 from gazeexport.core.gaze import angles_to_directions, converge, device_to_angles, look_rotations
 from gazeexport.core.limits import MAX_FOCUS_M, MAX_FPS, MIN_FOCUS_M, MIN_FPS
+from gazeexport.core.rates import ANIMATION_FPS
 from gazeexport.core.rig import EYE_JOINTS, Rig
 from gazeexport.core.track import GazeTrack
 
@@ -57,7 +58,7 @@ class Behaviour:
         return angles_to_directions(self.yaw, self.pitch)
 
 
-def bake(track: GazeTrack, fps: float = 60.0, smooth: bool = True) -> Behaviour:
+def bake(track: GazeTrack, fps: float = ANIMATION_FPS, smooth: bool = True) -> Behaviour:
     """Sample the track at ``fps`` frames per second: gaze angles, lid closure, pupil."""
     check_fps(fps)
     start = track.time[0]
@@ -83,7 +84,9 @@ def check_fps(fps: float) -> None:
         raise InputError(f"fps must be {MIN_FPS:g} to {MAX_FPS:g}, not {fps:g}")
 
 
-def animate(track: GazeTrack, rig: Rig, fps: float = 60.0, focus_m: float = 1.5, smooth: bool = True) -> Curves:
+def animate(
+    track: GazeTrack, rig: Rig, fps: float = ANIMATION_FPS, focus_m: float = 1.5, smooth: bool = True
+) -> Curves:
     """Bake the track onto the rig's eye joints and morph targets at ``fps`` frames per second."""
     check_focus(focus_m)
     behaviour = bake(track, fps, smooth)

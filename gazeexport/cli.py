@@ -12,6 +12,7 @@ from gan.labels import TRAITS
 from gazeexport import __version__
 from gazeexport.core.errors import InputError
 from gazeexport.core.parsing import parse_duration, parse_seed
+from gazeexport.core.rates import ANIMATION_FPS
 from gazeexport.formats.suffixes import known_outputs
 
 
@@ -109,7 +110,7 @@ def cli() -> None:
 @click.option("--duration", type=float, help="Seconds to export (with --hoppe; default: to the end).")
 @_output_option
 @click.option("--format", "formats", help="Comma-separated formats to write beside -o, e.g. glb,gltf,csv.")
-@click.option("--fps", type=float, default=60.0, show_default=True, help="Animation frames per second.")
+@click.option("--fps", type=float, default=ANIMATION_FPS, show_default=True, help="Animation frames per second.")
 @click.option(
     "--focus-distance", type=float, default=1.5, show_default=True, help="Metres to the point both eyes converge on."
 )
@@ -171,7 +172,7 @@ def _character(rig_name, profile, maps, character, flatten):
     show_default=True,
     help="Random seed (a whole number, 0 or more); the same seed gives the same files.",
 )
-@click.option("--fps", type=float, default=60.0, show_default=True, help="Animation frames per second.")
+@click.option("--fps", type=float, default=ANIMATION_FPS, show_default=True, help="Animation frames per second.")
 @click.option(
     "--model",
     "chosen",

@@ -19,6 +19,7 @@ import numpy as np
 from gazeexport.core.atomic import check_writable, write_files
 from gazeexport.core.errors import InputError, missing_extra
 from gazeexport.core.files import shown
+from gazeexport.core.rates import ANIMATION_FPS
 from gazeexport.core.track import GazeTrack
 from gazeexport.formats.suffixes import (
     ANIM_ONLY,
@@ -61,7 +62,7 @@ class Outputs:
 class Motion:
     """How the track becomes animation: key rate, convergence distance, the saccade-preserving filter."""
 
-    fps: float = 60.0
+    fps: float = ANIMATION_FPS
     focus_distance: float = 1.5  # metres
     smooth: bool = True
     anim_only: bool = False  # USD: only the SkelAnimation layer (built-in rigs)

@@ -14,6 +14,7 @@ from pathlib import Path
 from gazeexport.core.errors import InputError
 from gazeexport.core.files import check_regular
 from gazeexport.core.limits import MAX_ASSET_FILE_BYTES
+from gazeexport.core.rates import ANIMATION_FPS
 from gazeexport.core.track import GazeTrack
 from gazeexport.formats.suffixes import CHARACTERS, USD, same_container, suffix
 
@@ -137,7 +138,7 @@ def avatar_files(
     avatar: Avatar,
     track: GazeTrack,
     output: Path,
-    fps: float = 60.0,
+    fps: float = ANIMATION_FPS,
     focus_m: float = 1.5,
     smooth: bool = True,
     flatten: bool = False,
