@@ -25,10 +25,8 @@ from gazeexport.core.filter import filter_gaze
 from gazeexport.core.gaze import angles_to_directions, converge, device_to_angles, look_rotations
 from gazeexport.core.limits import MAX_FOCUS_M, MAX_FPS, MIN_FOCUS_M, MIN_FPS
 from gazeexport.core.rates import ANIMATION_FPS
-from gazeexport.core.rig import EYE_JOINTS, Rig
+from gazeexport.core.rig import EYE_JOINTS, EYE_SIDES, Rig
 from gazeexport.core.track import GazeTrack
-
-SIDES = {"LeftEye": "Left", "RightEye": "Right"}
 
 
 def frame_times(duration_s: float, fps: float) -> np.ndarray:
@@ -97,7 +95,7 @@ def animate(
     pupil = np.clip((behaviour.pupil_mm - low) / (high - low), 0.0, 1.0)
     weights: dict[str, np.ndarray] = {}
     for joint, direction in eye_directions.items():
-        side = SIDES[joint]
+        side = EYE_SIDES[joint]
         eye_pitch = np.degrees(np.arcsin(np.clip(direction[:, 1], -1.0, 1.0)))
         weights[f"eyeBlink{side}"] = closure
         weights[f"eyeLookUp{side}"] = np.clip(eye_pitch / rig.look_pitch_deg, 0.0, 1.0) * (1.0 - closure)

@@ -18,12 +18,11 @@ from gazeexport.core.blink import PUPIL_COVERED
 from gazeexport.core.errors import InputError
 from gazeexport.core.files import shown
 from gazeexport.core.gaze import angles_to_device
+from gazeexport.core.rig import EYE_JOINTS
 from gazeexport.core.track import PUPIL_RANGE_MM, GazeTrack
 from gazeexport.formats.accessors import read_accessor
 from gazeexport.formats.gltf_files import load_gltf
 from rigs.reference_head import PUPIL_MM
-
-EYES = ("LeftEye", "RightEye")
 
 
 def read_clip(path: Path) -> GazeTrack:
@@ -43,13 +42,13 @@ def _track(document: dict, buffers: list[bytes]) -> GazeTrack:
         target = channel["target"]
         sampler = animation["samplers"][channel["sampler"]]
         channels[(nodes[target["node"]], target["path"])] = sampler
-    missing = [eye for eye in EYES if (eye, "rotation") not in channels]
+    missing = [eye for eye in EYE_JOINTS if (eye, "rotation") not in channels]
     if missing:
         raise ValueError(f"no rotation channel for {', '.join(missing)}")
-    first = channels[(EYES[0], "rotation")]
+    first = channels[(EYE_JOINTS[0], "rotation")]
     times = read_accessor(document, buffers, first["input"])[:, 0].astype(np.float64)
     forward = np.zeros((len(times), 3))
-    for eye in EYES:
+    for eye in EYE_JOINTS:
         x, y, z, w = read_accessor(document, buffers, channels[(eye, "rotation")]["output"]).astype(np.float64).T
         forward += np.stack([2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)], axis=1)  # R @ +Z
     forward /= np.linalg.norm(forward, axis=1, keepdims=True)

@@ -15,7 +15,8 @@ import numpy as np
 
 from .rotation import transform_matrix
 
-EYE_JOINTS = ("LeftEye", "RightEye")
+EYE_SIDES = {"LeftEye": "Left", "RightEye": "Right"}  # every rig's eye joints, and the side each one is
+EYE_JOINTS = tuple(EYE_SIDES)
 
 
 @dataclass(frozen=True)

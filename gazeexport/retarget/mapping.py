@@ -26,12 +26,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from gazeexport.core.errors import InputError
+from gazeexport.core.rig import EYE_SIDES
 from rigs.profile import Profile, bare_name, load_profiles
 
 from .scene import Scene
 
 SIDES = ("Left", "Right")
-EYE_JOINT = {"Left": "LeftEye", "Right": "RightEye"}
+EYE_JOINT = {side: joint for joint, side in EYE_SIDES.items()}  # side -> the joint name curves use
 INTEROCULAR_M = 0.063
 DEFAULT_LIMITS = {"outward": 35.0, "inward": 35.0, "up": 30.0, "down": 35.0}
 VRM_LOOK = {"lookLeft", "lookRight", "lookUp", "lookDown"}
