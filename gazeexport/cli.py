@@ -56,6 +56,14 @@ def _character_options(command):
             is_flag=True,
             help="USD character: write the composed stage as one file instead of a layer over the character.",
         ),
+        click.option(
+            "--lids-only",
+            is_flag=True,
+            help=(
+                "A character whose eyes cannot turn (its look shapes move no eyeball): animate its blinks and "
+                "the lids' follow of the gaze only, instead of refusing it."
+            ),
+        ),
     ]
     for option in reversed(options):
         command = option(command)
@@ -140,6 +148,7 @@ def export(
     maps,
     character,
     flatten,
+    lids_only,
     anim_only,
     force,
 ) -> None:
@@ -148,17 +157,17 @@ def export(
 
     jobs.export(
         jobs.Recording(track_csv, hoppe, participant, start, duration),
-        _character(rig_name, profile, maps, character, flatten),
+        _character(rig_name, profile, maps, character, flatten, lids_only),
         jobs.Outputs(output, formats, force),
         jobs.Motion(fps, focus_distance, not no_filter, anim_only),
         click.echo,
     )
 
 
-def _character(rig_name, profile, maps, character, flatten):
+def _character(rig_name, profile, maps, character, flatten, lids_only=False):
     from gazeexport.jobs import CharacterChoice
 
-    return CharacterChoice(rig_name, profile, tuple(maps), character, flatten)
+    return CharacterChoice(rig_name, profile, tuple(maps), character, flatten, lids_only)
 
 
 @cli.command()
@@ -211,6 +220,7 @@ def sample(
     maps,
     character,
     flatten,
+    lids_only,
     output,
     formats,
     focus_distance,
@@ -229,7 +239,7 @@ def sample(
         seed_value,
         chosen,
         loop,
-        _character(rig_name, profile, maps, character, flatten),
+        _character(rig_name, profile, maps, character, flatten, lids_only),
         jobs.Outputs(output, formats, force),
         jobs.Motion(fps, focus_distance, not no_filter),
         click.echo,

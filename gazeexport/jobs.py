@@ -43,6 +43,7 @@ class CharacterChoice:
     maps: tuple[str, ...] = ()  # CHANNEL=NAME overrides
     character: str | None = None  # the node or prim holding the one to animate
     flatten: bool = False  # USD character: one composed file instead of a layer
+    lids_only: bool = False  # a character whose eyes cannot turn: blinks and lid-follow only
 
     @property
     def is_file(self) -> bool:
@@ -181,14 +182,16 @@ def _load_rig(character: CharacterChoice, log: Log):
         from gazeexport.retarget.avatar import load_avatar
         from gazeexport.retarget.mapping import parse_maps
 
-        avatar = load_avatar(Path(character.rig), character.profile, parse_maps(character.maps), character.character)
+        avatar = load_avatar(
+            Path(character.rig), character.profile, parse_maps(character.maps), character.character, character.lids_only
+        )
         for line in avatar.character.report:
             log(line)
         return avatar
-    if character.profile != "auto" or character.maps or character.character is not None:
+    if character.profile != "auto" or character.maps or character.character is not None or character.lids_only:
         raise InputError(
-            "--profile, --map and --character apply to a character file given with --rig (.glb, .vrm, .gltf, "
-            ".usd[a|c|z])"
+            "--profile, --map, --character and --lids-only apply to a character file given with --rig (.glb, .vrm, "
+            ".gltf, .usd[a|c|z])"
         )
     import rigs
 

@@ -188,8 +188,20 @@ def test_look_shapes_that_move_no_eyeball_are_refused_with_one_line(avatar_files
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1, err
     assert "eyeLook* morph targets move no vertex of the eyeballs" in err and "--map LeftEye=NODE" in err
-    assert "HeadMesh:PupilLeft" in err
+    assert "HeadMesh:PupilLeft" in err and "--lids-only" in err  # the refusal says what else can be done
     assert not (tmp_path / "out.glb").exists()
+    # asked for, the lids alone are animated: blinks and the look shapes' follow of the gaze
+    code = main(
+        ["export", str(track_csv), "--rig", str(tmp_path / "lids.glb"), "--lids-only", "-o", str(tmp_path / "out.glb")]
+    )
+    out = capsys.readouterr().out
+    assert code == 0 and "lids only (--lids-only)" in out, out
+    written, _ = read_glb(tmp_path / "out.glb")
+    animation = written["animations"][-1]
+    paths = {channel["target"]["path"] for channel in animation["channels"]}
+    assert paths == {"weights"}  # no eye turns: only morph weights
+    names = [t for mesh in written["meshes"] for t in mesh.get("extras", {}).get("targetNames", [])]
+    assert any(n.startswith("eyeBlink") for n in names) and any(n.startswith("eyeLook") for n in names)
     # the untouched file maps, and says what its look shapes move
     report = load_avatar(avatar_files["arkit"]).character.report
     assert "look shapes inspected: they move 420 of the 420 eyeball vertices" in report

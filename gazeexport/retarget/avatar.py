@@ -73,24 +73,31 @@ def is_avatar(value: str) -> bool:
 
 
 def load_avatar(
-    path: Path, profile: str = "auto", maps: dict[str, str] | None = None, character: str | None = None
+    path: Path,
+    profile: str = "auto",
+    maps: dict[str, str] | None = None,
+    character: str | None = None,
+    lids_only: bool = False,
 ) -> Avatar:
     """Read and map a character file (``character``: the node or prim, by name or USD path, that
     holds the one to animate when the file has several); InputError (one line) if it is unsafe,
-    broken or has no eyes."""
+    broken or has no eyes (``lids_only``: look shapes that move no eyeball are accepted, for blinks
+    and the lids' follow of the gaze)."""
     path = Path(path)
     check_regular(path, "character file", MAX_ASSET_FILE_BYTES)  # a FIFO or device is refused before reading
     if suffix(path) in USD:
-        return _load_usd(path, profile, maps, character)
+        return _load_usd(path, profile, maps, character, lids_only)
     asset = gltf_asset.read_asset(path)
     scene = gltf_asset.scene_of(asset)
     if character is not None:
         scene = scene.character(character)
-    mapped = character_for(scene, profile, maps, source=path.name)
+    mapped = character_for(scene, profile, maps, source=path.name, lids_only=lids_only)
     return Avatar(path, asset, scene, replace(mapped, report=(*asset.notes, *mapped.report)))
 
 
-def _load_usd(path: Path, profile: str, maps: dict[str, str] | None, chosen: str | None) -> Avatar:
+def _load_usd(
+    path: Path, profile: str, maps: dict[str, str] | None, chosen: str | None, lids_only: bool = False
+) -> Avatar:
     """The one Skeleton of the stage whose eyes the profile finds (under the prim ``chosen``)."""
     from . import usd_asset  # OpenUSD only for USD characters
 
@@ -106,7 +113,7 @@ def _load_usd(path: Path, profile: str, maps: dict[str, str] | None, chosen: str
             )
     for character, scene in characters:
         try:
-            mapped = character_for(scene, profile, maps, source=f"{path.name} {character.skeleton}")
+            mapped = character_for(scene, profile, maps, f"{path.name} {character.skeleton}", lids_only)
         except InputError as error:
             errors.append(error)
             continue

@@ -83,21 +83,27 @@ def parse_maps(items) -> dict[str, str]:
 
 
 def character_for(
-    scene: Scene, profile_name: str = "auto", maps: dict[str, str] | None = None, source: str = "character"
+    scene: Scene,
+    profile_name: str = "auto",
+    maps: dict[str, str] | None = None,
+    source: str = "character",
+    lids_only: bool = False,
 ) -> Character:
-    """Pick the profile (``auto``: the first, in profile order, that finds the gaze) and map the scene."""
+    """Pick the profile (``auto``: the first, in profile order, that finds the gaze) and map the scene;
+    ``lids_only``: look shapes that move no eyeball are driven for the lids' follow of the gaze instead of
+    refused."""
     profiles = load_profiles()
     maps = maps or {}
     if profile_name != "auto":
         if profile_name not in profiles:
             raise InputError(f"unknown rig profile {profile_name!r}; known: auto, {', '.join(profiles)}")
-        return _map(scene, profiles[profile_name], maps, source)
+        return _map(scene, profiles[profile_name], maps, source, lids_only)
     tried = []
     for profile in profiles.values():
         if not _detected(scene, profile):
             continue
         try:
-            return _map(scene, profile, maps, source)
+            return _map(scene, profile, maps, source, lids_only)
         except NoGaze as error:
             tried.append(f"{profile.family}: {error}")
     searched = "; ".join(tried) or "no profile's markers matched"
@@ -141,7 +147,7 @@ def _detected(scene: Scene, profile: Profile) -> bool:
     )
 
 
-def _map(scene: Scene, profile: Profile, maps: dict[str, str], source: str) -> Character:
+def _map(scene: Scene, profile: Profile, maps: dict[str, str], source: str, lids_only: bool = False) -> Character:
     report = [f"{source}: {profile.family} (rig profile {profile.name})"]
     ext = _vrm_extension(scene, profile)
     known = {*EYE_JOINT.values(), *profile.morphs, *profile.morph_patterns}
@@ -182,7 +188,7 @@ def _map(scene: Scene, profile: Profile, maps: dict[str, str], source: str) -> C
     if gaze_by != "bones" and not any(d.channel in gaze_channels for d in drives):
         raise NoGaze(f"no {' / '.join(gaze_channels)} morph target found")
     if gaze_by == "morphs" and scene.shapes is not None:
-        report.append(_look_shapes_checked(scene, [d for d in drives if d.channel in gaze_channels], source))
+        report.append(_look_shapes_checked(scene, [d for d in drives if d.channel in gaze_channels], source, lids_only))
     left_alone = sorted(
         {
             c
@@ -202,16 +208,22 @@ def _map(scene: Scene, profile: Profile, maps: dict[str, str], source: str) -> C
     return Character(profile.family, frame, eyes, centres, gaze_by, ranges, tuple(drives), tuple(report))
 
 
-def _look_shapes_checked(scene: Scene, drives: list[MorphDrive], source: str) -> str:
+def _look_shapes_checked(scene: Scene, drives: list[MorphDrive], source: str, lids_only: bool) -> str:
     """The report line on what the look targets move; InputError when they move no eyeball
-    vertex (morph gaze has no eye joint, so nothing would turn the eyeballs)."""
+    vertex (morph gaze has no eye joint, so nothing would turn the eyeballs), unless ``lids_only``."""
     verdict = scene.shapes.look_verdict([(d.node, d.target) for d in drives], [i for i, _ in scene.candidates()])
+    if verdict.moved is False and lids_only:
+        return (
+            f"lids only (--lids-only): the eyeLook* morph targets move no vertex of the eyeballs "
+            f"({', '.join(verdict.eyeballs)}), so the eyes stay still; they drive the lids' follow of the gaze, "
+            "and the blinks play"
+        )
     if verdict.moved is False:
         raise InputError(
             f"{source}: the eyeLook* morph targets move no vertex of the eyeballs ({', '.join(verdict.eyeballs)}; "
             "they move only the lids and skin) and no eye joint turns them, so the eyes would stare ahead; name the "
-            "eye bones with --map LeftEye=NODE --map RightEye=NODE, or add eye joints or look shapes that move the "
-            "eyeballs"
+            "eye bones with --map LeftEye=NODE --map RightEye=NODE, add eye joints or look shapes that move the "
+            "eyeballs, or animate only the blinks and the lids' follow with --lids-only"
         )
     return verdict.note
 
