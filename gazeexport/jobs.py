@@ -173,6 +173,12 @@ def _check_motion(motion: Motion) -> None:
     check_focus(motion.focus_distance)
 
 
+def check_character(character: CharacterChoice, log: Log) -> None:
+    """Load and map the rig or character file now, logging the mapping: InputError (the line ``sample`` would
+    print) for one that cannot be animated, before any clip is asked for."""
+    _load_rig(character, log)
+
+
 def _load_rig(character: CharacterChoice, log: Log):
     """A built-in Rig, or the user's character file mapped by its profile (an Avatar; the
     mapping is logged)."""

@@ -119,3 +119,19 @@ def test_the_page_plays_two_codes_as_the_server_sampled_them(server):
                 assert angle_deg(rotations[eye], curves.rotations[eye][frame]) < 0.5
         assert max(angle_deg(seen[0]["LeftEye"], later["LeftEye"]) for later in seen[1:]) > 1.0  # the eyes move
     assert report["bad"]["error"] and f"at most {MAX_VIEW_S:g} s" in report["bad"]["text"]
+
+
+def test_a_character_that_cannot_be_animated_is_refused_when_view_starts(tmp_path, capsys):
+    from gazeexport.formats import glb
+
+    no_eyes = tmp_path / "no_eyes.glb"
+    no_eyes.write_bytes(glb.join(json.dumps({"asset": {"version": "2.0"}, "nodes": [{"name": "Head"}]}).encode(), b""))
+    sample = ["sample", "--ocean", "HMLHL", "--duration", "1s", "--rig", str(no_eyes), "-o", str(tmp_path / "x.glb")]
+    assert main(sample) == 2
+    refusal = capsys.readouterr().err
+    import sys
+
+    view = [sys.executable, "-m", "gazeexport", "view", "--rig", str(no_eyes), "--no-browser"]
+    done = subprocess.run(view, capture_output=True, text=True, timeout=60, cwd=tmp_path)  # nothing is served
+    assert done.returncode == 2 and done.stderr == refusal and refusal.count("\n") == 1  # the line sample prints
+    assert "gazeexport view:" not in done.stdout

@@ -26,7 +26,7 @@ from urllib.parse import parse_qs, urlparse
 from gazeexport.core.errors import InputError
 from gazeexport.core.parsing import parse_duration, parse_seed
 from gazeexport.formats.suffixes import GLTF_CONTAINERS, suffix
-from gazeexport.jobs import CharacterChoice, Motion, sample_files
+from gazeexport.jobs import CharacterChoice, Motion, check_character, sample_files
 
 MAX_VIEW_S = 60.0
 KEPT_CLIPS = 8
@@ -151,6 +151,7 @@ def serve(character: CharacterChoice, port: int, open_browser: bool, log) -> Non
     """Serve the page until Ctrl-C; log its URL, open it in the browser unless told not to."""
     if character.is_file and suffix(character.rig) not in GLTF_CONTAINERS:
         raise InputError("gazeexport view shows glTF characters (.glb, .vrm, .gltf); export a USD character instead")
+    check_character(character, log)  # a character that cannot be animated is refused now, not after Generate
     try:
         server = make_server(character, port)
     except OSError as error:
