@@ -14,7 +14,7 @@ consecutive ``SPREAD_WINDOW_S`` of fixation time, the standard deviation of the 
 landing y in each piece of at least ``MIN_EVENTS`` events, and their medians. The sampled side: one
 ``CHAIN_S`` scanpath per training segment, for that segment's label, from a fixed seed.
 The temperature of each axis is found by bisection in [``LOW``, ``HIGH``] (``ROUNDS`` rounds, both axes
-at once; each axis's spread rises with its own temperature).
+at once; each axis's spread rises with its own temperature; ``HIGH`` where even that is too narrow).
 
 The blink coupling (gan.render.couple_blinks moves a blink, with some probability, onto a large saccade
 starting within 0.5 s): gan.scanpath.fit_motion estimates that probability from the share of the
@@ -67,13 +67,12 @@ def landing_spread(rows: list[np.ndarray]) -> np.ndarray:
 def calibrate(generator, scale: dict, labels: np.ndarray, target: np.ndarray) -> list[float]:
     """[x, y] landing temperatures with which ``generator`` (gan.event_sampling.NumpyEventMDN) gives
     scanpaths for ``labels`` the ``target`` landing_spread, each rounded to 0.001."""
-    low, high = np.full(2, LOW), np.full(2, HIGH)
-    for _ in range(ROUNDS):
-        middle = (low + high) / 2
-        rows = generator.scanpaths(scale, labels, CHAIN_S, np.random.default_rng(SEED), temperature=middle)
-        wide = landing_spread(list(rows)) > target
-        high, low = np.where(wide, middle, high), np.where(wide, low, middle)
-    return np.round((low + high) / 2, 3).tolist()
+
+    def spread(temperature: np.ndarray) -> np.ndarray:
+        rows = generator.scanpaths(scale, labels, CHAIN_S, np.random.default_rng(SEED), temperature=temperature)
+        return landing_spread(list(rows))
+
+    return _bisect(spread, np.full(2, LOW), np.full(2, HIGH), target).tolist()
 
 
 def blink_shift_share(tracks: list[np.ndarray]) -> float:
@@ -98,15 +97,18 @@ def _rendered(model, labels: np.ndarray, motion: dict) -> list[np.ndarray]:
     return [track(trial_model, int(label), frames, SEED + k) for k, label in enumerate(labels)]
 
 
-def _bisect(measure, low: float, high: float, target: float) -> float:
-    """The value in [low, high] where the rising ``measure`` reaches ``target`` (``ROUNDS`` halvings), rounded
-    to 0.001; ``high`` when it falls short even there."""
-    if measure(high) <= target:
-        return high
+def _bisect(measure, low, high, target):
+    """Where the rising ``measure`` reaches ``target`` in [low, high] (scalars, or arrays bisected element by
+    element, each element of the measure rising with its own), after ``ROUNDS`` halvings, rounded to 0.001;
+    ``high`` where it falls short even there."""
+    low, high = np.array(low, dtype=float), np.array(high, dtype=float)
+    short = measure(high) <= target
+    top = high.copy()
     for _ in range(ROUNDS):
         middle = (low + high) / 2
-        low, high = (low, middle) if measure(middle) > target else (middle, high)
-    return round((low + high) / 2, 3)
+        wide = measure(middle) > target
+        high, low = np.where(wide, middle, high), np.where(wide, low, middle)
+    return np.where(short, top, np.round((low + high) / 2, 3))
 
 
 def calibrate_coupling(model, labels: np.ndarray, target: float) -> float:
@@ -117,4 +119,4 @@ def calibrate_coupling(model, labels: np.ndarray, target: float) -> float:
     def share(probability: float) -> float:
         return blink_shift_share(_rendered(model, labels, {"blink_coupling": coupling | {"probability": probability}}))
 
-    return _bisect(share, 0.0, 1.0, target)
+    return float(_bisect(share, 0.0, 1.0, target))

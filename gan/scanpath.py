@@ -249,17 +249,18 @@ def _toward_next_samples(parts: list[Segment]) -> tuple[np.ndarray, np.ndarray, 
     return np.array(jumps), np.array(durations), np.array(along)
 
 
-def activity_spread(views: list[np.ndarray]) -> float:
-    """How much the gaze's in-fixation motion varies between stretches of (T, 4) animation-view frames: the
-    standard deviation over their ``ACTIVITY_CHUNK``-frame chunks (those with a quarter of their frames in
-    fixations clear of blinks) of the log of the chunk's median in-fixation step (deg); 0 with under two."""
+def activity_spread(parts: list[Segment]) -> float:
+    """How much the gaze's in-fixation motion varies between stretches of the segments: the standard deviation
+    over their ``ACTIVITY_CHUNK``-frame chunks (those with a quarter of their frames in fixations clear of
+    blinks) of the log of the chunk's median in-fixation step (deg); 0 with under two."""
     typical = []
-    for frames in views:
+    for segment in parts:
+        frames = segment.frames
         yaw, pitch = device_to_angles(frames[:, 0], frames[:, 1])
         near = near_blink(frames[:, 3] > 0.5, 1)
         speed = np.zeros(len(frames))
         counted = np.zeros(len(frames), bool)
-        for first, stop in zip(*fixation_spans(frames)):
+        for first, stop in zip(segment.landing, segment.leaving):
             if stop - first >= 3 and not near[first : stop + 1].any():
                 speed[first:stop] = np.hypot(np.diff(yaw[first : stop + 1]), np.diff(pitch[first : stop + 1]))
                 counted[first:stop] = True
@@ -309,7 +310,7 @@ def fit_motion(parts: list[Segment]) -> dict:
     for axis, series in drift.items():
         phi, residual = _ar1(series)
         motion[f"drift_{axis}"] = {"phi": round(phi, 6), "residual_quantiles": _quantiles(residual)}
-    motion["drift_activity_log_sd"] = round(activity_spread([segment.frames for segment in parts]), 6)
+    motion["drift_activity_log_sd"] = round(activity_spread(parts), 6)
     motion["toward_next"] = toward
     pulse_rate = pulses / max(pulse_frames / RATE_HZ / 60, 1e-9)
     motion["hippus"] = hippus_fit(residuals, near_blinks, pulse_rate)
