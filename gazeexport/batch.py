@@ -224,6 +224,9 @@ def run_batch(
         write_files({summary_path: _summary_bytes(records)}, force=True)
         made = sum(row.name in records and "outputs" in records[row.name] for row in todo)
         raise BatchStopped(stopped.status, made, len(todo) - made) from None
+    except BaseException:  # anything else that ends the batch ends its workers too
+        run.kill()
+        raise
     write_files({summary_path: _summary_bytes(records)}, force=True)
     failed = sum("error" in record for record in records.values())
     return records, failed

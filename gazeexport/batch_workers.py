@@ -83,7 +83,7 @@ class LocalRun:
         self.pool.shutdown(wait=True)
 
     def kill(self) -> None:
-        processes = list(self.pool._processes.values())  # the executor has no public way to end its workers
+        processes = list((self.pool._processes or {}).values())  # the executor has no public way to end its workers
         self.pool.shutdown(wait=False, cancel_futures=True)
         for process in processes:
             process.terminate()

@@ -199,3 +199,24 @@ def test_sigterm_stops_a_batch_cleanly_and_a_second_signal_ends_it_at_once(tmp_p
     status, err, record, out, workers = _stop_mid_batch(tmp_path / "twice", [signal.SIGINT, signal.SIGINT])
     assert status == 130
     _assert_clean_stop(err, record, out, workers)
+
+
+def test_a_batch_that_fails_unexpectedly_leaves_no_worker_behind(tmp_path, monkeypatch):
+    import psutil
+    import pytest
+
+    from gazeexport import batch
+
+    def broken(records):
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(batch, "_summary_bytes", broken)  # the first record cannot be written
+    rows = "".join(f"clip{k},HMLHL,10m,{k},glb,\n" for k in range(20))
+    manifest = write(tmp_path, "name,ocean,duration,seed,format,loop\n" + rows)
+    before = {child.pid for child in psutil.Process().children(recursive=True)}
+    with pytest.raises(RuntimeError, match="disk full"):
+        batch.run_batch(manifest, tmp_path / "out", 2, None, lambda line: None)
+    left = [c for c in psutil.Process().children(recursive=True) if c.pid not in before and c.is_running()]
+    workers = [c for c in left if c.status() != psutil.STATUS_ZOMBIE and "spawn_main" in " ".join(c.cmdline())]
+    assert not workers, [c.cmdline() for c in left]  # (multiprocessing's resource tracker may stay; it is no worker)
+    assert len(list((tmp_path / "out").glob("*.glb"))) < 20  # the workers did not go on with the queue
