@@ -275,6 +275,9 @@ def test_meshopt_compressed_look_shapes_are_decoded_and_inspected(avatar_files, 
     assert all("EXT_meshopt_compression" in document["bufferViews"][view]["extensions"] for view in views)
     report = "\n".join(load_avatar(tmp_path / "packed.glb").character.report)
     assert "look shapes inspected: they move 420 of the 420 eyeball vertices" in report
+    # validate knows the fallback buffer holds no bytes by design: its views are not "past their buffer"
+    main(["validate", str(tmp_path / "packed.glb")])
+    assert "past its buffer" not in capsys.readouterr().out
     # a stream we cannot decode (here: its header says codec version 1) leaves the shapes trusted, and says why
     blob = bytearray(read_glb(tmp_path / "packed.glb")[1])
     for view in document["bufferViews"]:

@@ -43,6 +43,27 @@ def buffer_data(path: Path, document: dict, index: int, bin_chunk: bytes | None)
     return linked_file(path, uri, f"buffer {index}")
 
 
+def usable_sizes(document: dict, held: list[int]) -> list[int]:
+    """Each buffer's usable length in bytes: ``held``, the bytes its data has, but its declared ``byteLength``
+    for a buffer that EXT_meshopt_compression marks as a fallback (it holds no bytes by design: its views are
+    decoded from compressed ones)."""
+    sizes = []
+    for buffer, size in zip(document.get("buffers", []), held):
+        fallback = buffer.get("extensions", {}).get("EXT_meshopt_compression", {}).get("fallback")
+        sizes.append(max(size, buffer["byteLength"]) if fallback else size)
+    return sizes
+
+
+def views_past_their_buffer(document: dict, sizes: list[int]) -> list[tuple[int, int, int]]:
+    """(index, end byte, buffer size) of each bufferView that ends past its buffer's ``sizes`` entry."""
+    found = []
+    for index, view in enumerate(document.get("bufferViews", [])):
+        end = view.get("byteOffset", 0) + view["byteLength"]
+        if end > sizes[view["buffer"]]:
+            found.append((index, end, sizes[view["buffer"]]))
+    return found
+
+
 def linked_file(path: Path, uri, what: str) -> bytes:
     """The bytes a buffer's or image's ``uri`` names: a data: URI or a file beside ``path``."""
     local = uris.local_path(path, uri, what)

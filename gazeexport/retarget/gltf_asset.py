@@ -34,7 +34,7 @@ from gazeexport.core.limits import MAX_ASSET_FILE_BYTES
 from gazeexport.core.rotation import decompose
 from gazeexport.formats import glb, uris
 from gazeexport.formats.accessors import BufferBuilder, element_bytes
-from gazeexport.formats.gltf_files import buffer_data, linked_file, parse_gltf
+from gazeexport.formats.gltf_files import buffer_data, linked_file, parse_gltf, usable_sizes, views_past_their_buffer
 from gazeexport.formats.gltf_schema import check_document
 from gazeexport.formats.suffixes import GLTF_CONTAINERS, suffix
 
@@ -95,24 +95,21 @@ def _check_buffers(asset: GltfAsset) -> None:
     measured against the buffer's real bytes (a GLB's BIN chunk may hold more than its declared
     byteLength: Blender's VRM exporter writes such files and clients read them)."""
     doc, where = asset.document, shown(asset.path)
-    sizes = [buffer_bytes(asset, i) for i in range(len(doc.get("buffers", [])))]
+    sizes = usable_sizes(doc, [buffer_bytes(asset, i) for i in range(len(doc.get("buffers", [])))])
     for i, buffer in enumerate(doc.get("buffers", [])):
         declared = buffer["byteLength"]
-        if declared > sizes[i] and not buffer.get("extensions", {}).get("EXT_meshopt_compression", {}).get("fallback"):
+        if declared > sizes[i]:
             raise InputError(f"{where}: buffer {i} declares {declared} bytes but has {sizes[i]}")
         if declared < sizes[i] and i == 0 and asset.bin_chunk is not None:
             asset.notes.append(
                 f"warning: buffer 0 declares {declared} bytes but its BIN chunk holds {sizes[i]}; read as the chunk "
                 "(as Blender and three.js do), and the copy declares the chunk's length"
             )
-        sizes[i] = max(sizes[i], declared)  # a fallback buffer has no bytes; its views are decoded elsewhere
     for image_index, image in enumerate(doc.get("images", [])):
         if "uri" in image:
             local_file(asset, image["uri"], f"image {image_index}")
-    for i, view in enumerate(doc.get("bufferViews", [])):
-        end = view.get("byteOffset", 0) + view["byteLength"]
-        if end > sizes[view["buffer"]]:
-            raise InputError(f"{where}: bufferView {i} ends at byte {end}, past its buffer")
+    for i, end, _ in views_past_their_buffer(doc, sizes):
+        raise InputError(f"{where}: bufferView {i} ends at byte {end}, past its buffer")
     views = doc.get("bufferViews", [])
     for i, accessor in enumerate(doc.get("accessors", [])):
         count = accessor["count"]

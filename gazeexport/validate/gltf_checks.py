@@ -18,7 +18,7 @@ import numpy as np
 from gazeexport.core.errors import InputError
 from gazeexport.formats import uris
 from gazeexport.formats.accessors import read_accessor
-from gazeexport.formats.gltf_files import buffer_data, read_gltf
+from gazeexport.formats.gltf_files import buffer_data, read_gltf, usable_sizes, views_past_their_buffer
 from gazeexport.formats.gltf_schema import check_document
 
 from .report import FileReport
@@ -51,14 +51,9 @@ def check(path: Path, report: FileReport) -> None:
         buffers.append(b"")
         with guarded(add, f"buffer {index}"):
             buffers[-1] = buffer_data(path, gltf, index, bin_chunk)
-    for index, view in enumerate(gltf.get("bufferViews", []) if isinstance(gltf.get("bufferViews"), list) else []):
-        with guarded(add, f"bufferView {index}"):
-            end = view.get("byteOffset", 0) + view["byteLength"]
-            if end > len(buffers[view["buffer"]]):
-                add(
-                    "error",
-                    f"bufferView {index} ends at byte {end}, past its buffer ({len(buffers[view['buffer']])} bytes)",
-                )
+    with guarded(add, "bufferViews"):
+        for index, end, size in views_past_their_buffer(gltf, usable_sizes(gltf, [len(b) for b in buffers])):
+            add("error", f"bufferView {index} ends at byte {end}, past its buffer ({size} bytes)")
     for index, image in enumerate(gltf.get("images", []) if isinstance(gltf.get("images"), list) else []):
         with guarded(add, f"image {index}"):
             uris.local_path(path, image.get("uri", "data:"), f"image {index}")
