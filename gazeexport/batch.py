@@ -31,12 +31,13 @@ import json
 import os
 import re
 import resource
+import signal
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from gazeexport.batch_workers import ClusterRun, LocalRun, Stopped, remove_partials, signals_stop
+from gazeexport.batch_workers import ClusterRun, LocalRun, Stopped, remove_partials, signals
 from gazeexport.core.atomic import write_files
 from gazeexport.core.errors import InputError, missing_extra
 from gazeexport.core.files import read_regular, shown
@@ -210,22 +211,19 @@ def run_batch(
         write_files({summary_path: _summary_bytes(records)}, force=True)
 
     try:
-        with signals_stop():
+        with signals():
             for row, result in _progress(run.finished(), len(todo)):
                 record(row, result)
     except Stopped as stopped:
-        try:
-            with signals_stop():  # a second signal ends the workers at once
-                for row, result in run.stop():
-                    record(row, result)
-        except Stopped:
-            run.kill()
+        with signals(signal.SIG_IGN):  # the clean-up runs to its end, however often Ctrl-C is pressed
+            for row, result in run.stop():
+                record(row, result)
             remove_partials(outdir)
-        write_files({summary_path: _summary_bytes(records)}, force=True)
+            write_files({summary_path: _summary_bytes(records)}, force=True)
         made = sum(row.name in records and "outputs" in records[row.name] for row in todo)
         raise BatchStopped(stopped.status, made, len(todo) - made) from None
     except BaseException:  # anything else that ends the batch ends its workers too
-        run.kill()
+        run.stop()
         raise
     write_files({summary_path: _summary_bytes(records)}, force=True)
     failed = sum("error" in record for record in records.values())
@@ -234,7 +232,7 @@ def run_batch(
 
 class BatchStopped(Exception):
     """A batch stopped by Ctrl-C or SIGTERM after recording every finished row: ``status`` (130 or 143), rows
-    ``made`` this run and rows ``left`` (not started, cancelled or killed)."""
+    ``made`` this run and rows ``left`` (not started, or cut short and to be made again on resume)."""
 
     def __init__(self, status: int, made: int, left: int):
         super().__init__(f"stopped: {made} done, {left} not started; rerun to resume")

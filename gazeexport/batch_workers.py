@@ -1,14 +1,12 @@
 """Where ``gazeexport batch`` runs its rows, and how it stops: local worker processes or a Dask cluster.
 
 A run (``LocalRun``, ``ClusterRun``) takes the rows and a function making one row's record, and gives
-``finished()``: (row, record) as each row ends. Stopping (Ctrl-C or SIGTERM, turned into ``Stopped`` by
-``signals_stop``):
-- ``stop()`` cancels the rows not started and yields the running ones as they end, so every finished
-  row is recorded (local workers ignore SIGINT, so a terminal's Ctrl-C, sent to the whole process group,
-  reaches only the batch, which lets each worker end its row: at most one row's time);
-- ``kill()``, on a second signal, ends the workers at once and removes the temporary files their
-  all-or-nothing writes left in the output folder (gazeexport.core.atomic's ``.NAME.*.part``).
-Either way no worker outlives the run.
+``finished()``: (row, record) as each row ends. ``stop()`` (on Ctrl-C or SIGTERM, which ``signals``
+turns into ``Stopped``) ends the run at once: it cancels the rows not started, ends the workers (a
+row being made is dropped, to be made again on resume) and returns the rows that had ended but were
+not yet handed out, so that every finished row is recorded. Local workers ignore SIGINT: a terminal's
+Ctrl-C, sent to the whole process group, is the batch's to handle. No worker outlives the run; the
+temporary files of the writes it cut short are for the caller to remove (``remove_partials``).
 """
 
 from __future__ import annotations
@@ -27,19 +25,20 @@ class Stopped(Exception):
         self.status = 128 + signal_number
 
 
+def _raise_stopped(number, frame):
+    raise Stopped(number)
+
+
 @contextlib.contextmanager
-def signals_stop():
-    """Within: SIGINT and SIGTERM raise Stopped in the main thread; the previous handlers come back after."""
-
-    def stop(number, frame):
-        raise Stopped(number)
-
-    previous = {number: signal.signal(number, stop) for number in (signal.SIGINT, signal.SIGTERM)}
+def signals(handler=_raise_stopped):
+    """Within: SIGINT and SIGTERM go to ``handler`` (default: raise Stopped in the main thread; pass
+    ``signal.SIG_IGN`` to let a clean-up finish); the previous handlers come back after."""
+    previous = {number: signal.signal(number, handler) for number in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
+        for number, old in previous.items():
+            signal.signal(number, old)
 
 
 def _ignore_interrupts() -> None:
@@ -48,7 +47,8 @@ def _ignore_interrupts() -> None:
 
 
 def remove_partials(folder: Path) -> None:
-    """Remove the temporary files of interrupted all-or-nothing writes under ``folder``."""
+    """Remove the temporary files of interrupted all-or-nothing writes under ``folder``
+    (gazeexport.core.atomic's ``.NAME.*.part``)."""
     for partial in folder.rglob(".*.part"):
         partial.unlink(missing_ok=True)
 
@@ -71,24 +71,16 @@ class LocalRun:
             yield self.pending.pop(future), future.result()
         self.pool.shutdown(wait=True)
 
-    def stop(self) -> Iterator[tuple[object, dict]]:
-        from concurrent.futures import as_completed
-
-        running = {future: row for future, row in self.pending.items() if not future.cancel()}
-        self.pending = running
-        for future in as_completed(list(running)):
-            row = self.pending.pop(future)
-            if not future.cancelled() and future.exception() is None:
-                yield row, future.result()
-        self.pool.shutdown(wait=True)
-
-    def kill(self) -> None:
-        processes = list((self.pool._processes or {}).values())  # the executor has no public way to end its workers
+    def stop(self) -> list[tuple[object, dict]]:
+        ended = _ended(self.pending)
+        processes = list((self.pool._processes or {}).values())  # the executor has no public way to end them
         self.pool.shutdown(wait=False, cancel_futures=True)
         for process in processes:
             process.terminate()
         for process in processes:
             process.join(timeout=10)
+        self.pending = {}
+        return ended
 
 
 class ClusterRun:
@@ -105,12 +97,21 @@ class ClusterRun:
             yield self.pending.pop(future), future.result()
         self.client.close()
 
-    def stop(self) -> Iterator[tuple[object, dict]]:
-        """A cluster's running tasks cannot be left to end without waiting on the cluster: all are cancelled."""
-        self.kill()
-        return iter(())
-
-    def kill(self) -> None:
-        self.client.cancel(list(self.pending))
+    def stop(self) -> list[tuple[object, dict]]:
+        ended = _ended(self.pending)
+        self.client.cancel([future for future in self.pending if not future.done()])
         self.pending = {}
         self.client.close()
+        return ended
+
+
+def _ended(pending: dict) -> list[tuple[object, dict]]:
+    """(row, record) of the futures in ``pending`` that ended with a record (a row's own errors are records)."""
+    return [(row, future.result()) for future, row in pending.items() if _succeeded(future)]
+
+
+def _succeeded(future) -> bool:
+    if not future.done() or future.cancelled():
+        return False
+    status = getattr(future, "status", None)  # a Dask future; concurrent.futures has none
+    return status == "finished" if status is not None else future.exception() is None

@@ -381,7 +381,7 @@ def view(rig_name, profile, maps, port, no_browser) -> None:
 def batch(manifest, outdir, jobs, cluster) -> int:
     """Many clips from a manifest CSV (columns name, ocean, duration, seed, rig, format, loop; see the README),
     in parallel; an interrupted batch resumes with the same command; exit 1 if a row failed; Ctrl-C or SIGTERM
-    lets running rows end, records them and exits 130 or 143 (a second one ends the workers at once)."""
+    stops it at once, records every finished row and exits 130 or 143."""
     from gazeexport.batch import BatchStopped, run_batch
 
     try:

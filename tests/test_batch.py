@@ -188,7 +188,7 @@ def test_ctrl_c_stops_a_batch_cleanly_and_records_every_finished_row(tmp_path):
     _assert_clean_stop(err, record, out, workers)
 
 
-def test_sigterm_stops_a_batch_cleanly_and_a_second_signal_ends_it_at_once(tmp_path):
+def test_sigterm_or_two_ctrl_c_stop_a_batch_as_cleanly(tmp_path):
     import signal
 
     (tmp_path / "term").mkdir()
