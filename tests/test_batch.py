@@ -136,9 +136,10 @@ def test_an_unreachable_cluster_is_one_line(tmp_path, capsys):
     assert status == 2 and "cannot reach the Dask scheduler" in err and err.count("\n") == 1
 
 
-def _stop_mid_batch(tmp_path: Path, signals: list[int]) -> tuple[int, str, dict, Path, list[int]]:
+def _stop_mid_batch(tmp_path: Path, signals: list[int]) -> tuple[int, str, dict, Path, list]:
     """Start a 40-row batch on 2 local workers, wait for its first recorded row, send ``signals`` to the
-    batch (the first one, then the rest a moment later); (exit status, stderr, batch.json, OUTDIR, worker pids)."""
+    batch (the first one, then the rest a moment later); (exit status, stderr, batch.json, OUTDIR, the
+    batch's child processes as psutil.Process)."""
     import os
     import subprocess
     import sys
@@ -154,7 +155,7 @@ def _stop_mid_batch(tmp_path: Path, signals: list[int]) -> tuple[int, str, dict,
     deadline = time.monotonic() + 120
     while not (out / "batch.json").exists() and time.monotonic() < deadline:
         time.sleep(0.05)
-    workers = [child.pid for child in psutil.Process(batch.pid).children(recursive=True)]
+    workers = psutil.Process(batch.pid).children(recursive=True)
     for k, number in enumerate(signals):
         if k:
             time.sleep(0.3)
@@ -163,7 +164,7 @@ def _stop_mid_batch(tmp_path: Path, signals: list[int]) -> tuple[int, str, dict,
     return batch.returncode, err, json.loads((out / "batch.json").read_text()), out, workers
 
 
-def _assert_clean_stop(err: str, record: dict, out: Path, workers: list[int]) -> None:
+def _assert_clean_stop(err: str, record: dict, out: Path, workers: list) -> None:
     import re
 
     import psutil
@@ -177,7 +178,10 @@ def _assert_clean_stop(err: str, record: dict, out: Path, workers: list[int]) ->
             assert hashlib.sha256((out / path).read_bytes()).hexdigest() == digest
     assert sorted(p.name for p in out.iterdir()) == sorted(["batch.json", *(f"{name}.glb" for name in made)])
     assert not list(out.rglob("*.part"))  # no temporary file left
-    assert workers and not any(psutil.pid_exists(pid) and psutil.Process(pid).status() != "zombie" for pid in workers)
+    # every child ends with the batch: the workers before it exits, multiprocessing's resource tracker
+    # as soon as it reads that the batch has gone (a moment later, hence the wait)
+    _, alive = psutil.wait_procs(workers, timeout=10)
+    assert workers and not [p for p in alive if p.status() != psutil.STATUS_ZOMBIE], alive
 
 
 def test_ctrl_c_stops_a_batch_cleanly_and_records_every_finished_row(tmp_path):
