@@ -142,8 +142,9 @@ class Pupil(Struct):
     offset_mm: _reals(-20.0, 20.0, 4, 1 + 3 * len(TRAITS))  # 1 + 3 traits
     traits: Literal[1, 5]
     range_mm: _reals(0.0, 20.0, 2, 2)
-    level_sd_mm: _real(ge=0.0, le=10.0)
-    level_tau_s: _real(ge=1e-3, le=1e6)  # divides
+    clip_offset_sd_mm: _real(ge=0.0, le=10.0)
+    wander_sd_mm: _real(ge=0.0, le=10.0)
+    wander_tau_s: _real(ge=1e-3, le=1e6)  # divides
     code_level_range_mm: _reals(0.0, 20.0, 2, 2) | None = None  # the trained codes' mean levels
 
     def __post_init__(self) -> None:

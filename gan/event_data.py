@@ -7,10 +7,18 @@ windows the blink model and per-bin statistics are fitted on. ``EventScale`` map
 y as 2v - 1. ``fit_pupil`` fits the slow pupil level (gan.scanpath.Segment.slow_pupil, every
 ``PUPIL_STEP`` frames) as the label's mean (a least-squares intercept plus one term per trait and
 bin, ridge ``RIDGE``: the same additive form as the label embedding, so every code has a level)
-plus a stationary AR(1) deviation: its spread, and its time constant from the correlation of
-deviations ``PUPIL_LAG_STEPS`` x ``PUPIL_STEP`` frames (2 s) apart; the levels' range, which
-rendered pupils stay within; and the range of the mean levels of the codes the data holds, to which
-a code the data never saw is held (its additive level could otherwise leave what any person showed).
+plus a deviation in two parts. Within a segment, the deviation wanders as a stationary AR(1)
+process whose spread and time constant are least-squares fitted to the segments' typical changes
+over ``WANDER_LAGS_S`` (2-8 s: the level is a 1 s mean, so shorter lags see its smoothing), robustly:
+the median absolute change, as a Gaussian's rms (fitted to the plain mean squares, which the
+recordings' rare large light responses dominate, the typical rendered change over 8 s was 45 %
+more than the recordings'). The rest of the deviations' variance is a constant offset per segment
+(the difference between people, and between one person's recordings, of the same code), which a
+rendered clip draws once. (One AR(1) for all of it, 0.73 mm with a 23 s time constant, made a clip's
+pupil wander like a change of person: a median change of 0.38 mm over 8 s against the recordings'
+0.25.) Also the levels' range, which rendered pupils stay within; and the range of the mean levels
+of the codes the data holds, to which a code the data never saw is held (its additive level could
+otherwise leave what any person showed).
 A per-event pupil drawn by an autoregressive event model drifted away from its code's level (by
 0.6-0.9 mm in most codes: near-unit autocorrelation amplifies a tiny bias), so the pupil is its own process.
 """
@@ -33,7 +41,9 @@ from .train import class_windows, git_revision
 
 RIDGE = 1e-2
 PUPIL_STEP = 30
-PUPIL_LAG_STEPS = 4
+WANDER_LAGS_S = (2.0, 4.0, 8.0)
+WANDER_TAU_GRID_S = np.geomspace(0.5, 300.0, 400)
+GAUSSIAN_MAD = 0.6745  # median |x| of a standard Gaussian
 
 
 @dataclass(frozen=True)
@@ -73,17 +83,43 @@ def fit_pupil(parts: list[scanpath.Segment], condition: str) -> dict:
     offset = np.linalg.solve(design.T @ design + RIDGE * np.eye(design.shape[1]), design.T @ level)
     deviation = level - design @ offset
     per_segment = np.split(deviation, np.cumsum([len(slow) for slow in levels])[:-1])
-    pairs = np.concatenate([np.stack([d[:-PUPIL_LAG_STEPS], d[PUPIL_LAG_STEPS:]], axis=1) for d in per_segment])
-    correlation = float(np.clip(np.corrcoef(pairs.T)[0, 1], 0.05, 0.999))
-    lag_s = PUPIL_LAG_STEPS * PUPIL_STEP / scanpath.RATE_HZ
+    wander_sd, wander_tau = fit_wander(per_segment, PUPIL_STEP / scanpath.RATE_HZ)
     return {
         "offset_mm": [round(float(v), 6) for v in offset],
         "traits": traits,
         "range_mm": [round(float(level.min()), 4), round(float(level.max()), 4)],
-        "level_sd_mm": round(float(deviation.std()), 6),
-        "level_tau_s": round(-lag_s / np.log(correlation), 4),
+        "clip_offset_sd_mm": round(float(np.sqrt(max(deviation.var() - wander_sd**2, 0.0))), 6),
+        "wander_sd_mm": round(wander_sd, 6),
+        "wander_tau_s": round(wander_tau, 4),
         "code_level_range_mm": [round(float(v), 4) for v in _range(bin_design(np.unique(label), traits) @ offset)],
     }
+
+
+def fit_wander(series: list[np.ndarray], step_s: float) -> tuple[float, float]:
+    """(spread, time constant s) of the stationary AR(1) process whose mean squared change over a lag L,
+    2 spread^2 (1 - exp(-L / time constant)), best fits (least squares, weighted by pair counts) the robust
+    mean square of the changes of ``series`` (values every ``step_s``), (median |change| / 0.6745)^2, at
+    each lag of ``WANDER_LAGS_S``; (0, 1) where no series is long enough. The changes are taken within
+    each series, so a series' own offset does not count."""
+    lags, changes, counts = [], [], []
+    for lag_s in WANDER_LAGS_S:
+        k = int(round(lag_s / step_s))
+        steps = [d[k:] - d[:-k] for d in series if len(d) > k]
+        if steps:
+            lags.append(lag_s)
+            changes.append(float(np.median(np.abs(np.concatenate(steps))) / GAUSSIAN_MAD) ** 2)
+            counts.append(sum(len(d) for d in steps))
+    if not lags:
+        return 0.0, 1.0
+    lags, changes, weights = np.array(lags), np.array(changes), np.array(counts, np.float64)
+    best = (np.inf, 0.0, 1.0)
+    for tau in WANDER_TAU_GRID_S:
+        shape = 2 * (1 - np.exp(-lags / tau))
+        variance = float(np.sum(weights * shape * changes) / np.sum(weights * shape * shape))
+        error = float(np.sum(weights * (variance * shape - changes) ** 2))
+        if error < best[0]:
+            best = (error, np.sqrt(variance), float(tau))
+    return float(best[1]), best[2]
 
 
 def _range(values: np.ndarray) -> tuple[float, float]:

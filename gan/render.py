@@ -20,8 +20,9 @@ next landing point; s_{i+1} = s_i + d_i + D_i.
   gain * (1 - exp(-d / time_constant)) of the way by its end (``motion.toward_next``, fitted by
   gan.scanpath.fit_toward_next), so the saccade that follows covers the rest: its main-sequence
   duration is that of the remaining amplitude.
-- Pupil (mm): the label's slow level (gan.event_data.fit_pupil) plus its stationary AR(1)
-  deviation (the fitted spread and time constant) through the same 1 s mean the fit saw, plus
+- Pupil (mm): the label's slow level (gan.event_data.fit_pupil) plus the clip's offset (drawn once,
+  of the fitted spread between segments) and the stationary AR(1) wander within a clip (the fitted
+  spread and time constant) through the same 1 s mean the fit saw, plus
   the hippus (Gaussian noise with the recordings' amplitude spectrum, its scale varying with a
   gan.noise.HIPPUS_SCALE_S time constant as gan.scanpath.hippus_fit fitted it), reflected into the
   recordings' range of slow levels (clipping left the pupil flat at a bound for seconds), then
@@ -182,8 +183,8 @@ def render_pupil(pupil: dict, motion: dict, frames: int, rng: np.random.Generato
     """(frames,) pupil diameter (mm): slow level plus hippus, rate-limited (module docstring).
     ``pupil``: gan.event_data.fit_pupil's fit with the label's ``level_mm``."""
     pad = LEVEL_MEAN_FRAMES  # the level is a 1 s mean of the pupil: smooth the AR(1) alike, away from the ends
-    slow = noise.slow_noise(pupil["level_tau_s"], pupil["level_sd_mm"], frames + 2 * pad, rng)
-    slow = running_mean(slow, LEVEL_MEAN_FRAMES)[pad : pad + frames]
+    slow = noise.slow_noise(pupil["wander_tau_s"], pupil["wander_sd_mm"], frames + 2 * pad, rng)
+    slow = running_mean(slow, LEVEL_MEAN_FRAMES)[pad : pad + frames] + rng.normal(0.0, pupil["clip_offset_sd_mm"])
     fit = motion["hippus"]
     hippus = noise.hippus(np.array(fit["amplitude"]), fit["std_mm"], fit["log_scale_sd"], frames, rng)
     diameter = reflect(pupil["level_mm"] + slow + hippus, *pupil["range_mm"])

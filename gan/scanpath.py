@@ -25,7 +25,11 @@ segment at least ``MIN_SEGMENT_S``:
   drift, so a saccade is shorter than the jump between them);
   the pupil's fluctuation around its slow level (hippus) as its amplitude spectrum and robust
   spread (``hippus_fit``: gan.render draws Gaussian noise with that spectrum, so its smoothness
-  and strength are the recordings'); how often a blink carries a gaze shift over
+  and strength are the recordings'), up to ``PUPIL_SIGNAL_HZ`` only: above it the recordings'
+  pupil is the tracker's measurement noise (raw well-tracked windows, mean periodogram: 1.2 at
+  4-6 Hz, 0.47 at 8-12 Hz, then flat at 0.2-0.3 from 12 to 30 Hz, against 146 at 0.2-0.5 Hz), which
+  a rendered pupil copying it showed as a shimmer (frame-to-frame steps at the renderer's 0.1 mm
+  bound on 1 % of frames); how often a blink carries a gaze shift over
   ``COUPLED_SHIFT_DEG`` beyond chance.
 """
 
@@ -49,6 +53,7 @@ PUPIL_LEVEL_S = 1.0
 ACTIVITY_CHUNK = 300  # frames of one stretch whose drift scale is measured
 COUPLED_SHIFT_DEG = 5.0
 QUANTILES = 201
+PUPIL_SIGNAL_HZ = (4.0, 8.0)  # the hippus spectrum fades out (raised cosine) between these frequencies
 SPECTRUM_FRAMES = 128  # frames per chunk of the hippus spectrum (2.1 s, 0.47 Hz resolution)
 BLINK_MARGIN = 15  # frames around a blink whose pupil the hippus fit leaves out
 HIPPUS_PROBE = 200_000  # samples of the scale mixture the hippus fit calibrates on
@@ -174,7 +179,7 @@ def hippus_fit(residuals: list[np.ndarray], near_blinks: list[np.ndarray], pulse
     ]
     if not chunks:
         return {"amplitude": np.ones(SPECTRUM_FRAMES // 2 + 1).tolist(), "std_mm": 0.0, "log_scale_sd": 0.0}
-    power = _periodogram(np.array(chunks))
+    power = _periodogram(np.array(chunks)) * pupil_signal_share(np.fft.rfftfreq(SPECTRUM_FRAMES, 1 / RATE_HZ))
     values = np.concatenate(chunks)
     robust = _robust_spread(values)
     ratio = float(values.std()) / max(robust, 1e-12)
@@ -190,6 +195,14 @@ def hippus_fit(residuals: list[np.ndarray], near_blinks: list[np.ndarray], pulse
         if pulse_rate <= pulses_per_min:
             break
     return {"amplitude": amplitude.round(8).tolist(), "std_mm": round(base, 6), "log_scale_sd": round(candidate, 4)}
+
+
+def pupil_signal_share(frequencies_hz: np.ndarray) -> np.ndarray:
+    """The share of the recordings' pupil power the hippus keeps at each frequency (Hz): 1 up to
+    ``PUPIL_SIGNAL_HZ[0]``, 0 from ``PUPIL_SIGNAL_HZ[1]``, a raised cosine between."""
+    low, high = PUPIL_SIGNAL_HZ
+    position = np.clip((np.asarray(frequencies_hz, np.float64) - low) / (high - low), 0.0, 1.0)
+    return 0.5 * (1 + np.cos(np.pi * position))
 
 
 def _periodogram(chunks: np.ndarray) -> np.ndarray:

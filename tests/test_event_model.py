@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from gan import event_calibration, noise, render
+from gan import event_calibration, noise, render, scanpath
 from gan.event_gan import EventGenerator
 from gan.event_mdn import COMPONENTS, ORDER, EventMDN
 from gan.event_sampling import NumpyEventGenerator, NumpyEventMDN, track
@@ -14,7 +14,14 @@ from gazeexport.core.gaze import angles_to_device, device_to_angles
 from helpers.tracks import make_hoppe
 
 SCALE = {"log_duration_mean": -1.8, "log_duration_std": 1.0}
-PUPIL = {"offset_mm": [2.0] + [0.1] * 15, "traits": 5, "range_mm": [1.6, 3.2], "level_sd_mm": 0.8, "level_tau_s": 8.0}
+PUPIL = {
+    "offset_mm": [2.0] + [0.1] * 15,
+    "traits": 5,
+    "range_mm": [1.6, 3.2],
+    "clip_offset_sd_mm": 0.5,
+    "wander_sd_mm": 0.4,
+    "wander_tau_s": 8.0,
+}
 BLINKS = {"interval_shape": 2.0, "durations_frames": [0, 0, 0, 4, 6, 4, 2], "log_rate": [np.log(25.0)] + [0.0] * 15}
 
 
@@ -196,6 +203,20 @@ def test_hippus_has_the_fitted_spread_and_spectrum():
     np.testing.assert_array_equal(made, noise.spectral_noise(amplitude, 0.05, 60 * 600, np.random.default_rng(0)))
 
 
+def test_the_hippus_leaves_the_trackers_noise_out():
+    rng = np.random.default_rng(0)
+    slow = np.where(np.arange(257) < 40, 1.0, 0.0)  # the pupil's own motion, below 4.7 Hz
+    measured = noise.spectral_noise(slow, 0.08, 36_000, rng) + rng.normal(0, 0.03, 36_000)  # plus white noise
+    fit = scanpath.hippus_fit([measured], [np.zeros(36_000, bool)])
+    frequency = np.fft.rfftfreq(scanpath.SPECTRUM_FRAMES, 1 / 60)
+    amplitude = np.array(fit["amplitude"])
+    assert amplitude[frequency >= scanpath.PUPIL_SIGNAL_HZ[1]].max() == 0.0
+    assert amplitude[frequency <= 2.0].min() > 0.1  # the pupil's own band is kept
+    made = noise.hippus(amplitude, fit["std_mm"], fit["log_scale_sd"], 36_000, rng)
+    power = np.abs(np.fft.rfft(made)) ** 2
+    assert power[np.fft.rfftfreq(36_000, 1 / 60) >= 9.0].sum() < 1e-3 * power.sum()
+
+
 def test_blinks_move_onto_large_saccades():
     yaw = np.where(np.arange(600) < 300, -10.0, 10.0)
     yaw[300:303] = [-5.0, 0.0, 5.0]
@@ -207,20 +228,22 @@ def test_blinks_move_onto_large_saccades():
     np.testing.assert_array_equal(kept, flags)
 
 
-def test_pupil_level_follows_the_bins_and_drifts_slowly():
+def test_pupil_level_follows_the_bins_and_parts_a_clip_offset_from_the_wander_within():
     from gan.event_data import fit_pupil
     from gan.event_sampling import pupil_offset
+    from gan.noise import slow_noise
 
     rng = np.random.default_rng(0)
     parts = []
-    for number, b in enumerate([0, 1, 2] * 4):  # a trait model's bins: levels 2.5, 3.0, 3.5 mm
-        walk = np.cumsum(rng.normal(0, 0.01, 3000))  # a slow drift around the bin's level
-        frames = np.zeros((3000, 4))
-        frames[:, 2] = 2.5 + 0.5 * b + walk - walk.mean()
+    for number, b in enumerate([0, 1, 2] * 16):  # a trait model's bins: levels 2.5, 3.0, 3.5 mm
+        offset = rng.normal(0, 0.4)  # this person's offset from the bin's level
+        frames = np.zeros((3600, 4))
+        frames[:, 2] = 2.5 + 0.5 * b + offset + slow_noise(4.0, 0.2, 3600, rng)  # wandering 0.2 mm, 4 s
         parts.append(Segment(number, (b, 0, 0, 0, 0), frames, np.zeros(0, int), np.zeros(0, int)))
     fit = fit_pupil(parts, "O")
-    np.testing.assert_allclose([pupil_offset(fit, b) for b in range(3)], [2.5, 3.0, 3.5], atol=0.05)
-    assert fit["level_tau_s"] > 2.0 and 0 < fit["level_sd_mm"] < 0.5
+    np.testing.assert_allclose([pupil_offset(fit, b) for b in range(3)], [2.5, 3.0, 3.5], atol=0.25)
+    assert 2.5 < fit["wander_tau_s"] < 6.5 and 0.15 < fit["wander_sd_mm"] < 0.25
+    assert 0.28 < fit["clip_offset_sd_mm"] < 0.52
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])

@@ -137,3 +137,19 @@ def test_the_default_pupil_does_not_pulse():
         minutes += away.sum() / RATE_HZ / 60
     assert count / minutes <= 2 * 0.65
     assert render.PUPIL_MAX_STEP_MM == 0.1
+
+
+def test_the_default_pupil_does_not_shimmer():
+    """The shipped default's pupil keeps under 1 % of its power above gan.scanpath.PUPIL_SIGNAL_HZ's 8 Hz,
+    where the recordings' pupil is the tracker's measurement noise (a hippus copying that noise put 5-7 %
+    there, and moved the pupil by the renderer's 0.1 mm bound on 1 % of frames)."""
+    model = load_named(None, "joint", "LHHLH")
+    frequency = np.fft.rfftfreq(scanpath.SPECTRUM_FRAMES, 1 / RATE_HZ)
+    for seed, code in enumerate(((0, 2, 2, 0, 2), (2, 1, 0, 2, 0), (1, 1, 1, 1, 1), (2, 2, 2, 2, 2))):
+        pupil = np.asarray(sample(model, joint_class(code), 120.0, seed).pupil_mm)
+        chunks = pupil[: len(pupil) // scanpath.SPECTRUM_FRAMES * scanpath.SPECTRUM_FRAMES].reshape(
+            -1, scanpath.SPECTRUM_FRAMES
+        )
+        chunks = (chunks - chunks.mean(axis=1, keepdims=True)) * np.hanning(scanpath.SPECTRUM_FRAMES)
+        power = np.abs(np.fft.rfft(chunks, axis=1)) ** 2
+        assert power[:, frequency >= scanpath.PUPIL_SIGNAL_HZ[1]].sum() < 0.01 * power.sum()
