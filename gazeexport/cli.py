@@ -395,11 +395,16 @@ def batch(manifest, outdir, jobs, cluster) -> int:
 
 @cli.command()
 @click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path))
-def validate(files) -> int:
+@click.option(
+    "--character",
+    type=click.Path(path_type=Path),
+    help="the character file the FILES were made for (--rig): what it already has is reported as inherited",
+)
+def validate(files, character) -> int:
     """Check files with the format's reference validator and our own checks; exit 1 on errors."""
     from gazeexport.validate import validate_file
 
-    reports = [validate_file(path) for path in files]
+    reports = [validate_file(path, character) for path in files]
     for report in reports:
         click.echo(report.text())
     return 0 if all(report.ok for report in reports) else 1

@@ -427,3 +427,28 @@ def test_one_of_two_characters_in_a_blender_scene(avatar_files, tmp_path, capsys
     reason = khronos.unavailable_reason()
     require(reason is None, f"the Khronos glTF-Validator ({reason})")
     assert khronos.run(tmp_path / "bob.glb")["issues"]["numErrors"] == 0
+
+
+@pytest.mark.parametrize("compression", ["draco", "meshopt"])
+def test_validate_tells_what_a_compressed_character_had_from_what_the_export_wrote(
+    compression, avatar_files, tmp_path, capsys
+):
+    source = tmp_path / f"{compression}.glb"
+    if compression == "draco":
+        document, blob = read_glb(avatar_files["arkit"])
+        document = as_draco(document)
+        document["extensionsRequired"] = ["KHR_draco_mesh_compression"]
+        source.write_bytes(glb_of(document, blob))
+    else:  # the Ready Player Me avatar has an animation of its own: gltfpack stores its keys in meshopt views
+        gltfpacked(avatar_files["readyplayerme"], source)
+    out = tmp_path / "out.glb"
+    assert main(["export", str(write_track_csv(tmp_path)), "--rig", str(source), "-o", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["validate", str(out)]) == 1  # alone, the character's required extension fails the file
+    alone = capsys.readouterr().out
+    assert "error: [gazeexport glTF checks] requires extensions" in alone
+    assert "past its" not in alone and "could not be decoded" not in alone  # its compressed keys are read
+    assert main(["validate", str(out), "--character", str(source)]) == 0
+    compared = capsys.readouterr().out
+    assert "OK (0 errors" in compared and "inherited from" in compared and "requires extensions" in compared
+    assert "error:" not in compared

@@ -2,11 +2,15 @@
 
 Documents are plain JSON (dicts and lists). An accessor's values come back as a
 (count, width) array of its component type; normalized integers are not scaled.
+``AccessorReader`` reads them through EXT_meshopt_compression views too, decoding each such view
+on first use (gazeexport.formats.meshopt, in memory; the file is never rewritten).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from .meshopt import decode_view
 
 COMPONENT_DTYPES = {
     5120: np.dtype(np.int8),
@@ -20,6 +24,7 @@ COMPONENT_TYPES = {dtype: component for component, dtype in COMPONENT_DTYPES.ite
 TYPE_WIDTHS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 WIDTH_TYPES = {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4", 16: "MAT4"}
 ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963  # bufferView targets
+MESHOPT = "EXT_meshopt_compression"
 
 
 def element_bytes(component_type, kind) -> int:
@@ -93,6 +98,61 @@ def read_accessor(document: dict, buffers: list[bytes], index: int) -> np.ndarra
             document, buffers, value_view, substitutes.get("byteOffset", 0), changed, dtype, width
         )
     return values
+
+
+class UndecodableView(ValueError):
+    """An EXT_meshopt_compression bufferView whose data cannot be decoded; the message says which and why."""
+
+
+class AccessorReader:
+    """``read(index)``: read_accessor on a document whose EXT_meshopt_compression bufferViews are decoded
+    the first time an accessor reads them (each becomes a plain view of a decoded buffer appended to
+    the buffers, in memory only). UndecodableView for a compressed view that cannot be decoded,
+    ValueError (read_accessor's) for anything else the document or buffers do not hold."""
+
+    def __init__(self, document: dict, buffers: list[bytes]):
+        self.buffers = list(buffers)
+        views = document.get("bufferViews")
+        self.document = dict(document, bufferViews=list(views)) if isinstance(views, list) else document
+        self._decoded: set[int] = set()
+
+    def read(self, index: int) -> np.ndarray:
+        self._decode_views(index)
+        return read_accessor(self.document, self.buffers, index)
+
+    def _decode_views(self, index: int) -> None:
+        accessors = self.document.get("accessors")
+        if not isinstance(accessors, list) or not isinstance(index, int) or not 0 <= index < len(accessors):
+            return  # read_accessor says what is wrong
+        item = accessors[index]
+        if not isinstance(item, dict) or not isinstance(self.document.get("bufferViews"), list):
+            return
+        sparse = item.get("sparse") if isinstance(item.get("sparse"), dict) else {}
+        wanted = [item.get("bufferView")] + [
+            part.get("bufferView") for part in (sparse.get("indices"), sparse.get("values")) if isinstance(part, dict)
+        ]
+        views = self.document["bufferViews"]
+        for view_index in wanted:
+            if not isinstance(view_index, int) or not 0 <= view_index < len(views) or view_index in self._decoded:
+                continue
+            view = views[view_index]
+            extensions = view.get("extensions") if isinstance(view, dict) else None
+            extension = extensions.get(MESHOPT) if isinstance(extensions, dict) else None
+            if extension is None:
+                continue
+            try:
+                source = extension.get("buffer") if isinstance(extension, dict) else None
+                if not isinstance(source, int) or not 0 <= source < len(self.buffers):
+                    raise ValueError(f"it names buffer {source!r}, which does not exist")
+                data = decode_view(extension, self.buffers[source])
+            except ValueError as error:
+                raise UndecodableView(f"{MESHOPT} bufferView {view_index} could not be decoded ({error})") from None
+            self.buffers.append(data)
+            plain = {"buffer": len(self.buffers) - 1, "byteLength": len(data)}
+            if view.get("byteStride") is not None:
+                plain["byteStride"] = view["byteStride"]
+            views[view_index] = plain
+            self._decoded.add(view_index)
 
 
 def _item(document: dict, key: str, index) -> dict:

@@ -31,9 +31,8 @@ import numpy as np
 
 from gazeexport.core.errors import InputError
 from gazeexport.core.files import shown
-from gazeexport.formats.accessors import read_accessor
+from gazeexport.formats.accessors import AccessorReader, UndecodableView
 from gazeexport.formats.gltf_files import buffer_data
-from gazeexport.formats.meshopt import decode_view
 
 EYE_PART = re.compile(
     r"pupil|iris|sclera|cornea|eyeball|eye(?![ _.-]?(lash|brow|lid|liner|shadow|socket|bag|occlusion|ao(?![a-z])))",
@@ -42,11 +41,6 @@ EYE_PART = re.compile(
 MOVED_FRACTION = 1e-3  # of an eyeball primitive's size: a smaller delta is float noise, not a turn
 NORMALIZED_SCALE = {np.dtype(np.int8): 127.0, np.dtype(np.uint8): 255.0, np.dtype(np.int16): 32767.0}
 NORMALIZED_SCALE[np.dtype(np.uint16)] = 65535.0
-MESHOPT = "EXT_meshopt_compression"
-
-
-class _Undecodable(Exception):
-    """A compressed view the inspection cannot decode; the message says which and why."""
 
 
 @dataclass(frozen=True)
@@ -65,9 +59,7 @@ class GltfShapes:
     """A glTF asset's morph-target geometry, read on demand (gltf_asset.GltfAsset)."""
 
     asset: object
-    _buffers: list[bytes] | None = field(default=None, repr=False)
-    _document: dict | None = field(default=None, repr=False)  # the document with meshopt views decoded
-    _decoded: set[int] = field(default_factory=set, repr=False)
+    _reader: AccessorReader | None = field(default=None, repr=False)
 
     def look_verdict(self, pairs: list[tuple[int, int]], nodes: list[int]) -> LookVerdict:
         """Whether the targets ``pairs`` ((node index, target index)) move any eyeball vertex of
@@ -109,7 +101,7 @@ class GltfShapes:
             )
         try:
             return self._inspect(pairs, parts, labels)
-        except _Undecodable as error:
+        except UndecodableView as error:
             return LookVerdict(
                 None, f"look shapes not inspected: {error}, so the shapes are trusted to turn the eyes", labels
             )
@@ -172,14 +164,15 @@ class GltfShapes:
 
     def _values(self, accessor: int) -> np.ndarray:
         doc = self.asset.document
-        if self._buffers is None:
-            self._buffers = [
-                buffer_data(self.asset.path, doc, i, self.asset.bin_chunk) for i in range(len(doc.get("buffers", [])))
-            ]
-            self._document = dict(doc, bufferViews=list(doc.get("bufferViews") or []))
-        self._decode_views(accessor)
+        if self._reader is None:
+            count = len(doc.get("buffers", []))
+            self._reader = AccessorReader(
+                doc, [buffer_data(self.asset.path, doc, i, self.asset.bin_chunk) for i in range(count)]
+            )
         try:
-            values = read_accessor(self._document, self._buffers, accessor)
+            values = self._reader.read(accessor)
+        except UndecodableView:
+            raise
         except ValueError as error:
             raise InputError(f"{shown(self.asset.path)}: {error}") from None
         scale = NORMALIZED_SCALE.get(values.dtype) if doc["accessors"][accessor].get("normalized") else None
@@ -187,38 +180,3 @@ class GltfShapes:
         if scale:
             values = np.maximum(values / scale, -1.0)
         return values
-
-    def _decode_views(self, accessor: int) -> None:
-        """Decode the EXT_meshopt_compression views accessor ``accessor`` reads (once each): each
-        becomes a plain view of a decoded buffer appended to ``_buffers`` (in memory only)."""
-        accessors = self.asset.document.get("accessors")
-        if not isinstance(accessors, list) or not 0 <= accessor < len(accessors):
-            return  # read_accessor says what is wrong
-        item = accessors[accessor]
-        if not isinstance(item, dict):
-            return
-        sparse = item.get("sparse") if isinstance(item.get("sparse"), dict) else {}
-        wanted = [item.get("bufferView")] + [
-            part.get("bufferView") for part in (sparse.get("indices"), sparse.get("values")) if isinstance(part, dict)
-        ]
-        views = self._document["bufferViews"]
-        for index in wanted:
-            if not isinstance(index, int) or not 0 <= index < len(views) or index in self._decoded:
-                continue
-            view = views[index]
-            extension = (view.get("extensions") or {}).get(MESHOPT) if isinstance(view, dict) else None
-            if extension is None:
-                continue
-            try:
-                source = extension.get("buffer") if isinstance(extension, dict) else None
-                if not isinstance(source, int) or not 0 <= source < len(self._buffers):
-                    raise ValueError(f"it names buffer {source!r}, which does not exist")
-                data = decode_view(extension, self._buffers[source])
-            except ValueError as error:
-                raise _Undecodable(f"{MESHOPT} bufferView {index} could not be decoded ({error})") from None
-            self._buffers.append(data)
-            plain = {"buffer": len(self._buffers) - 1, "byteLength": len(data)}
-            if view.get("byteStride") is not None:
-                plain["byteStride"] = view["byteStride"]
-            views[index] = plain
-            self._decoded.add(index)

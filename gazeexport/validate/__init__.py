@@ -1,4 +1,10 @@
-"""Validate exported files: the format's reference validator plus our own checks, by extension."""
+"""Validate exported files: the format's reference validator plus our own checks, by extension.
+
+A file made for a user's character (``--rig``) carries the character's own data: its meshes,
+compression, skins and animations. Given that character's file, ``validate_file`` reports each error
+or warning that the character's own report also has (the same checker, the same words) as a warning
+inherited from it, so the verdict is about what the export wrote.
+"""
 
 from __future__ import annotations
 
@@ -12,9 +18,16 @@ from gazeexport.formats.suffixes import USD, VALIDATED, suffix
 from .report import FileReport
 
 
-def validate_file(path: Path) -> FileReport:
-    """A report for one file; InputError if it is missing or of a format we cannot check."""
-    path = Path(path)
+def validate_file(path: Path, character: Path | None = None) -> FileReport:
+    """A report for one file; InputError if it (or ``character``) is missing or of a format we cannot check.
+    ``character``: the file it was made for, whose own findings count as inherited (module docstring)."""
+    report = _checked(Path(path))
+    if character is not None:
+        report.inherit(_checked(Path(character)))
+    return report
+
+
+def _checked(path: Path) -> FileReport:
     check_regular(path, "file", MAX_ASSET_FILE_BYTES)
     if suffix(path) not in VALIDATED:
         raise InputError(f"cannot validate {shown(path)}: known extensions are {', '.join(sorted(VALIDATED))}")

@@ -5,7 +5,9 @@ container, strict JSON, the typed schema of gazeexport.formats.gltf_schema, buff
 export's URI rules), an animation with rotation and/or weights channels, finite keys at
 strictly increasing times, unit quaternions continuous in sign, a weights output of (keys x
 targets) values in [0, 1], named morph targets (``mesh.extras.targetNames``) and no required
-extension. Each check runs on its own: a broken part is one finding, never a crash.
+extension. Keyframes in EXT_meshopt_compression views are decoded to be checked, and normalized
+integer keys (KHR_mesh_quantization) are read as the floats they stand for. Each check runs on
+its own: a broken part is one finding, never a crash.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import numpy as np
 
 from gazeexport.core.errors import InputError
 from gazeexport.formats import uris
-from gazeexport.formats.accessors import read_accessor
+from gazeexport.formats.accessors import AccessorReader
 from gazeexport.formats.gltf_files import buffer_data, read_gltf, usable_sizes, views_past_their_buffer
 from gazeexport.formats.gltf_schema import check_document
 
@@ -65,7 +67,7 @@ def check(path: Path, report: FileReport) -> None:
             with guarded(add, f"mesh {index}"):
                 _check_names(add, index, mesh)
     with guarded(add, "animations"):
-        _check_animations(add, report, gltf, buffers)
+        _check_animations(add, report, gltf, AccessorReader(gltf, buffers))
 
 
 def _check_names(add, index: int, mesh: dict) -> None:
@@ -80,14 +82,14 @@ def _check_names(add, index: int, mesh: dict) -> None:
         )
 
 
-def _check_animations(add, report: FileReport, gltf: dict, buffers: list[bytes]) -> None:
+def _check_animations(add, report: FileReport, gltf: dict, reader: AccessorReader) -> None:
     if not gltf.get("animations"):
         add("error", "no animation")
         return
     animated = []
     for a, animation in enumerate(gltf["animations"]):
         with guarded(add, f"animation {a}"):
-            _check_animation(add, gltf, buffers, a, animation, animated)
+            _check_animation(add, gltf, reader, a, animation, animated)
     rotations = [a for a in animated if a.endswith(".rotation")]
     weights = [a for a in animated if a.endswith(".weights")]
     if not rotations and not weights:
@@ -98,7 +100,7 @@ def _check_animations(add, report: FileReport, gltf: dict, buffers: list[bytes])
     )
 
 
-def _check_animation(add, gltf: dict, buffers: list[bytes], a: int, animation: dict, animated: list[str]) -> None:
+def _check_animation(add, gltf: dict, reader: AccessorReader, a: int, animation: dict, animated: list[str]) -> None:
     seen = set()
     for c, channel in enumerate(animation["channels"]):
         with guarded(add, f"animation {a} channel {c}"):
@@ -110,8 +112,8 @@ def _check_animation(add, gltf: dict, buffers: list[bytes], a: int, animation: d
             seen.add((target["node"], target["path"]))
             animated.append(label)
             sampler = animation["samplers"][channel["sampler"]]
-            times = read_accessor(gltf, buffers, sampler["input"])[:, 0]
-            values = read_accessor(gltf, buffers, sampler["output"])
+            times = reader.read(sampler["input"])[:, 0]
+            values = _as_stored(reader.read(sampler["output"]), gltf["accessors"][sampler["output"]])
             interpolation = sampler.get("interpolation", "LINEAR")
             _check_channel(add, label, target["path"], interpolation, times, values, gltf, node)
 
@@ -145,6 +147,15 @@ def _check_channel(add, label, path, interpolation, times, values, gltf, node) -
             add("error", f"{label}: {values.size} weights for {len(times)} keys x {targets} targets")
         elif np.any((values < -1e-6) | (values > 1 + 1e-6)):
             add("warning", f"{label}: weights outside [0, 1]")
+
+
+def _as_stored(values: np.ndarray, accessor: dict) -> np.ndarray:
+    """Keyframe values as floats: a normalized integer accessor (KHR_mesh_quantization, as gltfpack writes
+    rotations and weights) scaled to [-1, 1] or [0, 1] as the specification maps it."""
+    if not accessor.get("normalized") or values.dtype.kind == "f":
+        return values
+    top = float(np.iinfo(values.dtype).max)
+    return np.maximum(values.astype(np.float64) / top, -1.0)
 
 
 def _target_count(mesh: dict) -> int:

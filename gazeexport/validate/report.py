@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass, field
 
 SEVERITIES = ("error", "warning", "info")
@@ -22,6 +23,18 @@ class FileReport:
 
     def add(self, severity: str, source: str, message: str) -> None:
         self.findings.append(Finding(severity, source, message))
+
+    def inherit(self, character: FileReport) -> None:
+        """Errors and warnings that ``character``'s report also has become warnings inherited from it."""
+        its_own = Counter((f.source, f.message) for f in character.findings)  # each of its findings covers one
+        inherited = 0
+        for k, finding in enumerate(self.findings):
+            if finding.severity in ("error", "warning") and its_own[finding.source, finding.message] > 0:
+                its_own[finding.source, finding.message] -= 1
+                message = f"inherited from {character.path}: {finding.message}"
+                self.findings[k] = Finding("warning", finding.source, message)
+                inherited += 1
+        self.checkers.append(f"a comparison with {character.path}: {inherited} findings inherited from it")
 
     def count(self, severity: str) -> int:
         return sum(finding.severity == severity for finding in self.findings)
