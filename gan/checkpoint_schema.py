@@ -55,6 +55,16 @@ class EventMDNArchitecture(_Architecture, tag_field="model", tag="event-mdn"):
     components: _size(1024)  # mixture components
     hidden: _size(4096)
     landing_temperature: _reals(0.01, 10.0, 2, 2) | None = None  # x, y (gan.event_calibration); absent: 1, 1
+    # (1 + 3 traits) x, y terms (gan.event_calibration.calibrate_levels); absent: none
+    landing_level_offset: Annotated[list[_reals(-1.0, 1.0, 2, 2)], Meta(min_length=4, max_length=16)] | None = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        rows = 1 + 3 * (5 if self.condition == "joint" else 1)
+        if self.landing_level_offset is not None and len(self.landing_level_offset) != rows:
+            raise ValueError(
+                f"landing_level_offset has {len(self.landing_level_offset)} rows; a {self.condition} model takes {rows}"
+            )
 
 
 class EventGANArchitecture(_Architecture, tag_field="model", tag="event-cgan"):

@@ -16,6 +16,15 @@ landing y in each piece of at least ``MIN_EVENTS`` events, and their medians. Th
 The temperature of each axis is found by bisection in [``LOW``, ``HIGH``] (``ROUNDS`` rounds, both axes
 at once; each axis's spread rises with its own temperature; ``HIGH`` where even that is too narrow).
 
+The landing level: early stopping on held-out participants leaves the label's effect on where the eyes
+land weaker than the data's (the shipped joint model's O-high fixations landed 0.05 lower than the
+data's, and per-participant mean heights spread 0.072 against the recordings' 0.106-0.118).
+``calibrate_levels`` measures each training segment's duration-weighted mean landing (``landing_levels``,
+what a frame average sees) and, from one ``CHAIN_S`` scanpath per segment for its label, the model's;
+the difference of their additive fits (gan.event_sampling.additive_fit: an intercept plus one term per
+trait and bin) is the checkpoint's ``landing_level_offset``, which sampling adds to every landing of a
+label's scanpath after the chain has drawn it (the chain's own context is left as it learned it).
+
 The blink coupling (gan.render.couple_blinks moves a blink, with some probability, onto a large saccade
 starting within 0.5 s): gan.scanpath.fit_motion estimates that probability from the share of the
 segments' blinks whose gaze shifts by more than gan.scanpath.COUPLED_SHIFT_DEG across the blink and the
@@ -37,7 +46,7 @@ import numpy as np
 from gazeexport.core.gaze import device_to_angles
 from gazeexport.core.runs import runs
 
-from .event_sampling import track
+from .event_sampling import additive_fit, track
 from .scanpath import COUPLED_SHIFT_DEG, RATE_HZ
 
 SPREAD_WINDOW_S = 5.0
@@ -73,6 +82,26 @@ def calibrate(generator, scale: dict, labels: np.ndarray, target: np.ndarray) ->
         return landing_spread(list(rows))
 
     return _bisect(spread, np.full(2, LOW), np.full(2, HIGH), target).tolist()
+
+
+def landing_levels(rows: list[np.ndarray]) -> np.ndarray:
+    """(N, 2) the duration-weighted mean landing x, y of each row of (n, 3) events (duration s, x, y)."""
+    return np.array([(events[:, 1:3] * events[:, :1]).sum(axis=0) / events[:, 0].sum() for events in rows])
+
+
+def calibrate_levels(generator, scale: dict, labels: np.ndarray, segments: list[np.ndarray], traits: int) -> list:
+    """The landing level offset ((1 + 3 traits) rows of x, y terms, rounded to 1e-4) that moves the landing
+    levels of ``generator``'s scanpaths for ``labels`` to those of the ``segments`` (the training segments'
+    (n, 3) events, one per label; those without a fixation left out); the generator is taken without an
+    offset of its own."""
+    if generator.landing_level_offset is not None:
+        raise ValueError("calibrate_levels takes a generator without a landing level offset")
+    kept = [k for k, events in enumerate(segments) if len(events)]
+    labels = np.asarray(labels)[kept]
+    made = generator.scanpaths(scale, labels, CHAIN_S, np.random.default_rng(SEED))
+    data = landing_levels([segments[k] for k in kept])
+    offset = additive_fit(labels, data, traits) - additive_fit(labels, landing_levels(list(made)), traits)
+    return np.round(offset, 4).tolist()
 
 
 def blink_shift_share(tracks: list[np.ndarray]) -> float:

@@ -6,7 +6,7 @@ windows the blink model and per-bin statistics are fitted on. ``EventScale`` map
 (duration s, x, y device space) to model channels: log duration standardised, x and
 y as 2v - 1. ``fit_pupil`` fits the slow pupil level (gan.scanpath.Segment.slow_pupil, every
 ``PUPIL_STEP`` frames) as the label's mean (a least-squares intercept plus one term per trait and
-bin, ridge ``RIDGE``: the same additive form as the label embedding, so every code has a level)
+bin, gan.event_sampling.additive_fit: the same additive form as the label embedding, so every code has a level)
 plus a deviation in two parts. Within a segment, the deviation wanders as a stationary AR(1)
 process whose spread and time constant are least-squares fitted to the segments' typical changes
 over ``WANDER_LAGS_S`` (2-8 s: the level is a 1 s mean, so shorter lags see its smoothing), robustly:
@@ -34,12 +34,11 @@ from gazeexport.core.errors import InputError
 
 from . import blinks, scanpath
 from .data import DataSummary, Recording, labels_for, load_recordings, make_windows
-from .event_sampling import bin_design
+from .event_sampling import additive_fit, bin_design
 from .labels import JOINT_CLASSES, LABEL_SCHEME, TRAITS
 from .stats import per_bin_stats
 from .train import class_windows, git_revision
 
-RIDGE = 1e-2
 PUPIL_STEP = 30
 WANDER_LAGS_S = (2.0, 4.0, 8.0)
 WANDER_TAU_GRID_S = np.geomspace(0.5, 300.0, 400)
@@ -79,9 +78,8 @@ def fit_pupil(parts: list[scanpath.Segment], condition: str) -> dict:
         [np.full(len(slow), labels_for(np.array([segment.bins]), condition)[0]) for slow, segment in zip(levels, parts)]
     )
     level = np.concatenate(levels)
-    design = bin_design(label, traits)
-    offset = np.linalg.solve(design.T @ design + RIDGE * np.eye(design.shape[1]), design.T @ level)
-    deviation = level - design @ offset
+    offset = additive_fit(label, level, traits)
+    deviation = level - bin_design(label, traits) @ offset
     per_segment = np.split(deviation, np.cumsum([len(slow) for slow in levels])[:-1])
     wander_sd, wander_tau = fit_wander(per_segment, PUPIL_STEP / scanpath.RATE_HZ)
     return {

@@ -163,6 +163,13 @@ def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = Tr
     temperature = event_calibration.calibrate(numpy_model, scale.to_json(), segment_labels, target)
     architecture["landing_temperature"] = temperature
     log(f"landing temperature x, y {temperature}: the segments' 5 s landing spread x, y {target.round(4).tolist()}")
+    segment_events = [segment.events() for segment in prepared.segments]
+    levels = event_calibration.calibrate_levels(
+        NumpyEventMDN(tensors, architecture), scale.to_json(), segment_labels, segment_events, numpy_model.traits
+    )
+    architecture["landing_level_offset"] = levels
+    largest = np.abs(np.array(levels)[1:]).max(axis=0)
+    log(f"landing level offset: intercept x, y {levels[0]}, largest trait-bin term {largest.round(4).tolist()}")
     meta = checkpoint_meta(prepared, architecture, scale, config.condition, asdict(config))
     coupling = meta["motion"]["blink_coupling"]
     sampled = Model(config.condition, NumpyEventMDN(tensors, meta["architecture"]), None, meta)

@@ -28,6 +28,7 @@ REDRAWS = 4
 BURN_IN = 2
 MAX_FIXATION_S = 4.0
 SEQUENCE = 16  # events per step of the chain (the GAN's length) and per burn-in unit
+ADDITIVE_RIDGE = 1e-2
 
 
 def _leaky(v: np.ndarray) -> np.ndarray:
@@ -41,6 +42,14 @@ def bin_design(labels: np.ndarray, traits: int) -> np.ndarray:
     columns = [np.ones(len(digits))]
     columns += [(digits[:, index] == b).astype(float) for index in range(traits) for b in range(3)]
     return np.stack(columns, axis=1)
+
+
+def additive_fit(labels: np.ndarray, values: np.ndarray, traits: int) -> np.ndarray:
+    """(1 + 3 traits, ...) ridge least-squares coefficients (ridge ``ADDITIVE_RIDGE``) of ``values`` (N, ...)
+    on bin_design(``labels``): an intercept plus one term per trait and bin, so every code has a value."""
+    design = bin_design(np.asarray(labels), traits)
+    gram = design.T @ design + ADDITIVE_RIDGE * np.eye(design.shape[1])
+    return np.linalg.solve(gram, design.T @ np.asarray(values, np.float64))
 
 
 def pupil_offset(pupil: dict, label: int) -> float:
@@ -119,6 +128,8 @@ class NumpyEventMDN:
         self.order, self.components = architecture["order"], architecture["components"]
         self.traits = 5 if architecture["condition"] == "joint" else 1
         self.landing_temperature = np.array(architecture.get("landing_temperature") or [1.0, 1.0])
+        levels = architecture.get("landing_level_offset")  # (1 + 3 traits) x, y terms; absent: no offset
+        self.landing_level_offset = np.array(levels, np.float64) if levels else None
 
     def check(self, labels: np.ndarray) -> tuple:
         """One forward pass on zeros for ``labels`` (logits, means, log stds): raises when the tensors do not fit the
@@ -145,7 +156,9 @@ class NumpyEventMDN:
         temperature: np.ndarray | None = None,
     ) -> np.ndarray:
         """(B, n, 3) raw fixation events per label, lasting at least ``seconds`` in each row; ``temperature``:
-        the [x, y] landing temperature (default the checkpoint's)."""
+        the [x, y] landing temperature (default the checkpoint's). The checkpoint's landing level offset
+        (gan.event_calibration.calibrate_levels), where it has one, moves each row's landings by its label's
+        additive term after the chain has drawn them, reflected into the view."""
         labels = np.asarray(labels)
         context = np.zeros((len(labels), self.order, 3))
         rows = np.arange(len(labels))
@@ -175,7 +188,13 @@ class NumpyEventMDN:
                 context = np.concatenate([context[:, 1:], event[:, None]], axis=1)
             return made
 
-        return _chain(step, len(labels), scale, seconds)
+        rows = _chain(step, len(labels), scale, seconds)
+        if self.landing_level_offset is None:
+            return rows
+        shift = bin_design(labels, self.traits) @ self.landing_level_offset  # (B, 2) device units
+        moved = np.abs(rows[..., 1:3] + shift[:, None, :])
+        rows[..., 1:3] = 1.0 - np.abs(1.0 - moved)
+        return rows
 
 
 def _mlp(t: dict, h: np.ndarray) -> np.ndarray:

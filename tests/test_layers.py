@@ -103,6 +103,46 @@ def test_no_import_circles():
     assert not cycles, "\n".join(cycles)
 
 
+def folder_of(module: str) -> str:
+    """The folder a module's file sits in (a package's own ``__init__`` counts as its folder's), as a
+    dotted name: ``gazeexport.jobs`` for gazeexport/jobs.py, ``gazeexport.retarget`` for
+    gazeexport/retarget/avatar.py and for gazeexport/retarget/__init__.py."""
+    parts = module.split(".")
+    is_package = (ROOT.joinpath(*parts) / "__init__.py").exists()
+    return module if is_package else ".".join(parts[:-1])
+
+
+def test_no_folder_imports_another_round_a_circle():
+    """Read as folders, the code is layered too: no folder's files import a folder that imports it back (a
+    folder's files import its subfolders only through their modules; the root files of a package are a folder
+    of their own, so gazeexport/'s files and gazeexport/retarget/ cannot import each other)."""
+    graph: dict[str, set[str]] = {}
+    for module, names in module_imports().items():
+        graph.setdefault(folder_of(module), set()).update(folder_of(name) for name in names)
+    graph = {folder: names - {folder} for folder, names in graph.items()}
+    circles = sorted(
+        f"{a} <-> {b} (through {' -> '.join(path)})"
+        for a in graph
+        for b in graph[a]
+        if a < b and (path := _path(graph, b, a))
+    )
+    assert not circles, "\n".join(circles)
+
+
+def _path(graph: dict[str, set[str]], start: str, goal: str) -> list[str]:
+    """A chain of folders from ``start`` to ``goal`` along ``graph`` (empty if none)."""
+    trail, seen = {start: [start]}, [start]
+    while seen:
+        folder = seen.pop()
+        for name in sorted(graph.get(folder, ())):
+            if name == goal:
+                return trail[folder] + [goal]
+            if name not in trail:
+                trail[name] = trail[folder] + [name]
+                seen.append(name)
+    return []
+
+
 HEAVY = ("numpy", "pxr", "trimesh", "pygltflib", "torch", "gazeexport.retarget", "gazeexport.writers")
 
 
