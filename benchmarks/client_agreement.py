@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from gazeexport.animate import animate  # noqa: E402
+from gazeexport.animation.animate import animate  # noqa: E402
 from gazeexport.core.gaze import converge, device_to_directions  # noqa: E402
 from gazeexport.core.hoppe import read_participant  # noqa: E402
 from helpers.probes import CLIENT_FORMATS, export, probe  # noqa: E402

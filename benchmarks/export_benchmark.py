@@ -25,7 +25,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 from procedural_track import procedural_track  # noqa: E402
 
-from gazeexport.animate import animate  # noqa: E402
+from gazeexport.animation.animate import animate  # noqa: E402
 from gazeexport.core.atomic import write_files  # noqa: E402
 from gazeexport.writers import WRITERS  # noqa: E402
 from rigs import load_rig  # noqa: E402

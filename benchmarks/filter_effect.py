@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gazeexport.animate import frame_times
+from gazeexport.animation.animate import frame_times
 from gazeexport.core.errors import InputError
 from gazeexport.core.filter import PEAK_VELOCITY_DEG_S, filter_gaze
 from gazeexport.core.gaze import angles_to_directions, device_to_angles

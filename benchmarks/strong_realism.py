@@ -11,7 +11,7 @@ for every participant of the bridged reference, 60 s clips of that participant's
 MODELDIR/joint (as many as cover the participant's windows), cut into 5 s windows that carry the
 participant's id as their group. ``NAME played`` is the same clips exported to .glb at 60 fps as ``sample``
 writes them (the paper model's tracks through the animation's clean-up filter, the event model's as they
-are) and read back with gazeexport.clip, so the synthetic side is also measured on what the file plays.
+are) and read back with gazeexport.animation.clip, so the synthetic side is also measured on what the file plays.
 
 Printed as markdown: the medians of gan.rich_features.TABLE and the pupil pulses per minute for every
 set; per reference, the boosted-tree and CNN two-sample accuracies (gan.two_sample, 5 participant folds)
@@ -32,8 +32,8 @@ from gan import rich_features, two_sample
 from gan.data import WELL_TRACKED, load_recordings, make_windows
 from gan.labels import joint_class
 from gan.sampling import SHIPPED_SETS, load_model, sample
-from gazeexport.animate import animate
-from gazeexport.clip import read_clip
+from gazeexport.animation.animate import animate
+from gazeexport.animation.clip import read_clip
 from gazeexport.core.rates import RATE_HZ
 from gazeexport.writers.gltf import glb_bytes
 from rigs import load_rig
@@ -61,8 +61,8 @@ def track_frames(track) -> np.ndarray:
 
 
 def played(track, folder: Path, rig, clean: bool) -> np.ndarray:
-    """(T, 4) what the .glb that ``sample`` writes for ``track`` plays, read back with gazeexport.clip (a clean
-    model's tracks animated as they are, as gazeexport.jobs does)."""
+    """(T, 4) what the .glb that ``sample`` writes for ``track`` plays, read back with gazeexport.animation.clip
+    (a clean model's tracks animated as they are, as gazeexport.jobs does)."""
     path = folder / "clip.glb"
     path.write_bytes(glb_bytes(animate(track, rig, fps=RATE_HZ, smooth=not clean), rig))
     return track_frames(read_clip(path))

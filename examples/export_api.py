@@ -6,7 +6,7 @@ Usage: python examples/export_api.py TRACK.csv OUT.glb
 import sys
 from pathlib import Path
 
-from gazeexport.animate import animate
+from gazeexport.animation.animate import animate
 from gazeexport.core.track import read_track_csv
 from gazeexport.writers.gltf import glb_bytes
 from rigs import load_rig

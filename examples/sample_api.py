@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from gan.sampling import sample_code
-from gazeexport.animate import animate
+from gazeexport.animation.animate import animate
 from gazeexport.writers.gltf import glb_bytes
 from rigs import load_rig
 

@@ -382,7 +382,7 @@ def batch(manifest, outdir, jobs, cluster) -> int:
     """Many clips from a manifest CSV (columns name, ocean, duration, seed, rig, format, loop; see the README),
     in parallel; an interrupted batch resumes with the same command; exit 1 if a row failed; Ctrl-C or SIGTERM
     stops it at once, records every finished row and exits 130 or 143."""
-    from gazeexport.batch import BatchStopped, run_batch
+    from gazeexport.jobs.batch import BatchStopped, run_batch
 
     try:
         records, failed = run_batch(manifest, outdir, jobs, cluster, click.echo)

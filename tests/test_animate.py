@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from gazeexport.animate import animate, frame_times
+from gazeexport.animation.animate import animate, frame_times
 from gazeexport.core.blink import CLOSE_S, LEAD_S, OPEN_S, PUPIL_COVERED, blink_runs, eyelid_weights
 from gazeexport.core.filter import PEAK_VELOCITY_DEG_S, filter_gaze
 from gazeexport.core.gaze import converge, device_to_angles, device_to_directions, look_rotations

@@ -209,7 +209,7 @@ def test_a_batch_that_fails_unexpectedly_leaves_no_worker_behind(tmp_path, monke
     import psutil
     import pytest
 
-    from gazeexport import batch
+    from gazeexport.jobs import batch
 
     def broken(records):
         raise RuntimeError("disk full")

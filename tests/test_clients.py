@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gazeexport.animate import animate
+from gazeexport.animation.animate import animate
 from gazeexport.core.gaze import converge, device_to_directions
 from gazeexport.core.hoppe import read_participant
 from gazeexport.core.track import track_csv_bytes

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gazeexport.animate import bake
+from gazeexport.animation.animate import bake
 from gazeexport.cli import main
 from gazeexport.retarget.avatar import load_avatar
 from gazeexport.retarget.motion import retarget

@@ -15,13 +15,12 @@ LAYERS = {  # layer -> module prefixes (the longest matching prefix decides)
     "models": ("gan",),
     "rigs": ("rigs",),
     "pipeline": (
-        "gazeexport.animate",
-        "gazeexport.clip",
+        "gazeexport.animation",
         "gazeexport.writers",
         "gazeexport.retarget",
         "gazeexport.validate",
     ),
-    "jobs": ("gazeexport.jobs", "gazeexport.batch", "gazeexport.batch_workers"),
+    "jobs": ("gazeexport.jobs",),
     "view": ("gazeexport.view",),
     "cli": ("gazeexport.cli", "gazeexport.__main__"),
 }
@@ -105,7 +104,7 @@ def test_no_import_circles():
 
 def folder_of(module: str) -> str:
     """The folder a module's file sits in (a package's own ``__init__`` counts as its folder's), as a
-    dotted name: ``gazeexport.jobs`` for gazeexport/jobs.py, ``gazeexport.retarget`` for
+    dotted name: ``gazeexport`` for gazeexport/cli.py, ``gazeexport.retarget`` for
     gazeexport/retarget/avatar.py and for gazeexport/retarget/__init__.py."""
     parts = module.split(".")
     is_package = (ROOT.joinpath(*parts) / "__init__.py").exists()

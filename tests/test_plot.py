@@ -5,8 +5,8 @@ import json
 import numpy as np
 from matplotlib.image import imread
 
+from gazeexport.animation.clip import read_clip
 from gazeexport.cli import main
-from gazeexport.clip import read_clip
 from gazeexport.core.blink import blink_runs
 from gazeexport.formats import glb
 from helpers.tracks import synthetic_track, write_track_csv

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gazeexport.animate import bake
+from gazeexport.animation.animate import bake
 from gazeexport.cli import main
 from gazeexport.core.errors import InputError
 from gazeexport.core.gaze import angles_to_directions

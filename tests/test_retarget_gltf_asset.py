@@ -11,7 +11,7 @@ import json
 import numpy as np
 import pytest
 
-from gazeexport.animate import animate
+from gazeexport.animation.animate import animate
 from gazeexport.cli import main
 from gazeexport.formats import glb
 from gazeexport.formats.accessors import read_accessor

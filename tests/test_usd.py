@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from pxr import Sdf, Usd, UsdGeom, UsdSkel
 
-from gazeexport.animate import animate
+from gazeexport.animation.animate import animate
 from gazeexport.cli import main
 from gazeexport.core.errors import InputError
 from gazeexport.core.rig import Rig

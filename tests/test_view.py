@@ -9,7 +9,7 @@ import urllib.request
 import numpy as np
 import pytest
 
-from gazeexport.animate import animate
+from gazeexport.animation.animate import animate
 from gazeexport.cli import main
 from gazeexport.core.track import GazeTrack
 from gazeexport.jobs import CharacterChoice

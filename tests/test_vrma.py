@@ -7,7 +7,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from gazeexport.animate import bake
+from gazeexport.animation.animate import bake
 from gazeexport.cli import main
 from gazeexport.core.blink import blink_runs
 from gazeexport.formats import glb

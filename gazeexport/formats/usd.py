@@ -1,4 +1,4 @@
-"""USD primitives: time samples written straight into a layer, and usdz packaging."""
+"""USD primitives: time samples written straight into a layer, usdz packaging, and OpenUSD's errors as one line."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
-from pxr import Sdf
+from pxr import Sdf, Tf
 
 from gazeexport.core.errors import InputError
 
@@ -49,3 +49,9 @@ def _without_timestamps(data: bytes) -> bytes:
         name, extra, comment = struct.unpack_from("<HHH", data, offset + 28)
         offset += 46 + name + extra + comment
     return bytes(patched)
+
+
+def tf_reason(error: Tf.ErrorException) -> str:
+    """What an OpenUSD error says, as one line: its first error's reason, without where in OpenUSD it arose."""
+    lines = [line.strip() for line in str(error).strip().splitlines() if line.strip()] or ["unknown error"]
+    return " ".join(lines[0].split(" : ", 1)[-1].strip("'").split())[:500]

@@ -18,7 +18,7 @@ from gazeexport.core.rates import ANIMATION_FPS
 from gazeexport.core.track import GazeTrack
 from gazeexport.formats.suffixes import CHARACTERS, USD, same_container, suffix
 
-from ..animate import bake, check_focus
+from ..animation.animate import bake, check_focus
 from . import gltf_asset
 from .mapping import Character, character_for
 from .motion import retarget

@@ -27,7 +27,7 @@ from gazeexport.core.curves import Curves
 from gazeexport.core.gaze import angles_to_directions, continuous_sign, converge, look_rotations
 from gazeexport.core.rotation import matrix_quaternion, multiply
 
-from ..animate import Behaviour
+from ..animation.animate import Behaviour
 from .mapping import Character
 from .scene import Scene
 

@@ -39,7 +39,7 @@ from gazeexport.core.files import check_regular, shown
 from gazeexport.core.limits import MAX_ASSET_FILE_BYTES
 from gazeexport.core.rotation import decompose
 from gazeexport.formats.suffixes import USD
-from gazeexport.formats.usd import set_time_samples, usdz_bytes
+from gazeexport.formats.usd import set_time_samples, tf_reason, usdz_bytes
 
 from .mapping import Character
 from .scene import Scene, SceneNode
@@ -58,12 +58,6 @@ class UsdCharacter:
     skeleton: Sdf.Path
     joints: tuple[str, ...]
     existing_animation: Sdf.Path | None
-
-
-def tf_reason(error: Tf.ErrorException) -> str:
-    """What an OpenUSD error says, as one line: its first error's reason, without where in OpenUSD it arose."""
-    lines = [line.strip() for line in str(error).strip().splitlines() if line.strip()] or ["unknown error"]
-    return " ".join(lines[0].split(" : ", 1)[-1].strip("'").split())[:500]
 
 
 def open_stage(path: Path) -> Usd.Stage:

@@ -22,7 +22,7 @@ from pxr import Gf, Tf, Usd, UsdGeom, UsdSkel, UsdValidation
 
 from gazeexport.core.files import check_regular
 from gazeexport.core.limits import MAX_ASSET_FILE_BYTES
-from gazeexport.retarget.usd_asset import tf_reason
+from gazeexport.formats.usd import tf_reason
 
 from .report import FileReport
 

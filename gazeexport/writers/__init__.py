@@ -1,7 +1,7 @@
 """Output formats by file extension: each turns (track, curves, rig) into named file contents.
 
 Writers never recompute animation: glTF and USD read Curves + Rig; CSV writes the GazeTrack;
-VRM Animation reads the rig-free Behaviour (``behaviour``: gazeexport.animate.bake's, as the job
+VRM Animation reads the rig-free Behaviour (``behaviour``: gazeexport.animation.animate.bake's, as the job
 baked it; None: baked here at the curves' rate, filtered). ``anim_only`` (USD only): write just
 the animation layer (gazeexport.writers.usd). Each writer imports its library (pygltflib,
 OpenUSD) when it runs, so a command pays only for the formats it writes.
@@ -17,7 +17,7 @@ from gazeexport.core.rig import Rig
 from gazeexport.core.track import GazeTrack, track_csv_bytes
 
 if TYPE_CHECKING:
-    from gazeexport.animate import Behaviour
+    from gazeexport.animation.animate import Behaviour
 
 
 class Writer(Protocol):
@@ -59,7 +59,7 @@ def _csv(path, track, curves, rig, anim_only=False, behaviour=None):
 
 
 def _vrma(path, track, curves, rig, anim_only=False, behaviour=None):
-    from gazeexport.animate import bake
+    from gazeexport.animation.animate import bake
 
     from .vrma import vrma_bytes
 

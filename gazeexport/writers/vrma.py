@@ -17,7 +17,7 @@ import json
 
 import numpy as np
 
-from gazeexport.animate import Behaviour
+from gazeexport.animation.animate import Behaviour
 from gazeexport.core.gaze import look_rotations
 from gazeexport.formats import glb
 from gazeexport.formats.accessors import BufferBuilder

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gazeexport.animate import bake
+from gazeexport.animation.animate import bake
 from gazeexport.cli import main
 from gazeexport.core.gaze import angles_to_directions
 from gazeexport.retarget.avatar import load_avatar

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gazeexport.animate import Behaviour
+from gazeexport.animation.animate import Behaviour
 from gazeexport.core.rotation import quaternion_matrix
 from gazeexport.retarget.scene import Scene, SceneNode
 

@@ -30,7 +30,7 @@ def write_track_csv(folder: Path, name: str = "track.csv") -> Path:
 
 def write_synthetic(folder: Path, name: str = "gaze", formats=("glb", "gltf")):
     """Animate synthetic_track() on the reference head and write it with our writers; (rig, curves)."""
-    from gazeexport.animate import animate
+    from gazeexport.animation.animate import animate
     from gazeexport.core.atomic import write_files
     from gazeexport.writers import WRITERS
     from rigs import load_rig

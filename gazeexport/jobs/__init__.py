@@ -167,7 +167,7 @@ def _label(code: str, seed: int) -> str:
 
 def _check_motion(motion: Motion) -> None:
     """The rate and focus distance within the tool's limits, before any work."""
-    from gazeexport.animate import check_focus, check_fps
+    from gazeexport.animation.animate import check_focus, check_fps
 
     check_fps(motion.fps)
     check_focus(motion.focus_distance)
@@ -262,7 +262,7 @@ def _contents(
     rig, paths: dict[str, Path], track: GazeTrack, motion: Motion, flatten: bool
 ) -> tuple[dict[Path, bytes], Path | None]:
     """Every output's bytes by path, and the folder below which missing folders may be made."""
-    from gazeexport.animate import animate, bake
+    from gazeexport.animation.animate import animate, bake
     from gazeexport.writers import WRITERS
 
     contents, base, paths, curves = {}, None, dict(paths), None
@@ -385,7 +385,7 @@ def evaluate(data: Path, model: str | None, output: Path, force: bool, log: Log,
 
 def plot(source: Path, output: Path, force: bool, log: Log) -> list[Path]:
     """A trace plot (PNG: x and y, pupil, blinks shaded) of a track CSV or of a .glb/.gltf clip
-    gazeexport wrote (gazeexport.clip); the path written."""
+    gazeexport wrote (gazeexport.animation.clip); the path written."""
     check_writable([output], force)
     if suffix(output) != ".png":
         raise InputError(f"a trace plot is a .png, not {shown(output.name)}")
@@ -396,7 +396,7 @@ def plot(source: Path, output: Path, force: bool, log: Log) -> list[Path]:
 
 def _read_any(source: Path) -> GazeTrack:
     if suffix(source) in GLTF_CONTAINERS:
-        from gazeexport.clip import read_clip
+        from gazeexport.animation.clip import read_clip
 
         return read_clip(source)
     from gazeexport.core.track import read_track_csv

@@ -37,12 +37,12 @@ from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from gazeexport.batch_workers import ClusterRun, LocalRun, Stopped, remove_partials, signals
 from gazeexport.core.atomic import write_files
 from gazeexport.core.errors import InputError, missing_extra
 from gazeexport.core.files import read_regular, shown
 from gazeexport.core.parsing import parse_duration, parse_seed
 from gazeexport.jobs import CharacterChoice, Motion, Outputs, planned_paths, sample
+from gazeexport.jobs.batch_workers import ClusterRun, LocalRun, Stopped, remove_partials, signals
 
 COLUMNS = ("name", "ocean", "duration", "seed", "rig", "format", "loop")
 MAX_MANIFEST_BYTES = 16 * 2**20
