@@ -1,6 +1,8 @@
 """The audition page: its server's limits (always), and the page in a real browser (Chromium)."""
 
 import json
+import re
+import socket
 import subprocess
 import threading
 import urllib.error
@@ -28,12 +30,23 @@ def server():
     httpd.server_close()
 
 
-def get(url: str) -> tuple[int, bytes]:
+def get(url: str, headers: dict | None = None, method: str = "GET") -> tuple[int, bytes]:
     try:
-        with urllib.request.urlopen(url, timeout=60) as response:
+        request = urllib.request.Request(url, headers=headers or {}, method=method)
+        with urllib.request.urlopen(request, timeout=60) as response:
             return response.status, response.read()
     except urllib.error.HTTPError as error:
         return error.code, error.read()
+
+
+def page_token(url: str) -> str:
+    """The per-run token the server wrote into the page it serves."""
+    return re.search(r'name="gazeexport-token" content="([^"]+)"', get(url)[1].decode())[1]
+
+
+def sample(url: str, query: str) -> tuple[int, bytes]:
+    """POST /api/sample?``query`` as the page does, with its token."""
+    return get(f"{url}api/sample?{query}", {"X-Gazeexport-Token": page_token(url)}, "POST")
 
 
 def test_server_listens_on_loopback_only_and_bounds_requests(server):
@@ -46,7 +59,7 @@ def test_server_listens_on_loopback_only_and_bounds_requests(server):
         ("ocean=HMLHL&seed=-1", "not a whole number from 0 to"),
         ("ocean=HMLHL&model=../../etc", "model must be one of"),
     ]:
-        status, body = get(f"{url}api/sample?{query}")
+        status, body = sample(url, query)
         assert status == 400 and message in json.loads(body)["error"]
     for shipped in (
         "vendor/three/build/three.module.js",
@@ -65,19 +78,60 @@ def test_one_clip_is_sampled_at_a_time(server):
     httpd, url = server
     clips = httpd.RequestHandlerClass.clips
     with clips.busy:  # another request is sampling
-        status, body = get(f"{url}api/sample?ocean=HMLHL&duration=2")
+        status, body = sample(url, "ocean=HMLHL&duration=2")
     assert status == 429 and "try again" in json.loads(body)["error"]
 
 
 def test_downloads_are_the_bytes_sample_writes(server, tmp_path, monkeypatch):
     _, url = server
-    status, body = get(f"{url}api/sample?ocean=H%3FL%3F%3F&seed=3&duration=4")
+    status, body = sample(url, "ocean=H%3FL%3F%3F&seed=3&duration=4")
     result = json.loads(body)
     assert status == 200 and result["files"] == {f: f"HxLxx_s3.{f}" for f in ("glb", "usda", "vrma", "csv")}
     monkeypatch.chdir(tmp_path)
     assert main(["sample", "--ocean", "H?L??", "--seed", "3", "--duration", "4s", "--format", "glb,usda,vrma,csv"]) == 0
     for fmt, name in result["files"].items():
         assert get(f"{url}api/clip/{result['id']}.{fmt}") == (200, (tmp_path / name).read_bytes())
+
+
+def test_the_server_answers_only_its_own_page(server):
+    httpd, url = server
+    port = httpd.server_address[1]
+    assert get(url, {"Host": f"localhost:{port}"})[0] == 200
+    for host in ("evil.example", f"evil.example:{port}", "127.0.0.1:1"):  # a DNS-rebinding page's request
+        status, body = get(url, {"Host": host})
+        assert status == 403 and f"only http://127.0.0.1:{port}/" in json.loads(body)["error"]
+    token = {"X-Gazeexport-Token": page_token(url)}
+    status, body = get(f"{url}api/sample?ocean=HMLHL&duration=1", {**token, "Origin": "http://evil.example"}, "POST")
+    assert status == 403 and "its own page" in json.loads(body)["error"]
+    status, body = get(f"{url}api/sample?ocean=HMLHL&duration=1", {**token, "Origin": url.rstrip("/")}, "POST")
+    assert status == 200
+    assert get(f"{url}api/sample?ocean=HMLHL&duration=1")[0] == 405  # a link or an <img> cannot sample
+    status, body = get(f"{url}api/sample?ocean=HMLHL&duration=1", {"X-Gazeexport-Token": "guess"}, "POST")
+    assert status == 403 and "token" in json.loads(body)["error"]
+    assert get(f"{url}static/app.js", method="POST")[0] == 405
+
+
+def test_a_download_name_cannot_add_a_header():
+    from gazeexport.view.server import attachment
+
+    value = attachment('héad"\r\nSet-Cookie: x=1.glb')
+    assert "\r" not in value and "\n" not in value and value.isascii()
+    assert value.startswith("attachment; filename=\"h_ad___Set-Cookie__x_1.glb\"; filename*=UTF-8''h%C3%A9ad%22%0D%0A")
+
+
+def test_a_client_that_leaves_mid_answer_ends_quietly(server, capfd):
+    _, url = server
+    port = int(url.rsplit(":", 1)[1].strip("/"))
+    for _ in range(5):  # three.module.js is over a megabyte: the server is still writing when the client resets
+        client = socket.create_connection(("127.0.0.1", port))
+        client.sendall(
+            f"GET /static/vendor/three/build/three.module.js HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n\r\n".encode()
+        )
+        client.recv(1)
+        client.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, b"\x01\x00\x00\x00\x00\x00\x00\x00")
+        client.close()
+    assert get(url)[0] == 200  # still serving
+    assert "Traceback" not in capfd.readouterr().err
 
 
 def angle_deg(a, b) -> float:

@@ -4,24 +4,34 @@ The server answers on 127.0.0.1 only. ``/`` is the page, ``/static/...`` the fil
 gazeexport/view/static (three.js r187 among them, with its license). ``/api/sample?ocean=HMLHL
 &seed=0&duration=10&model=events`` samples a clip through the same library call as ``gazeexport
 sample`` and answers JSON: its id, the condition, the track (time, x, y, pupil_mm, blink) and the
-download names; ``/api/clip/<id>.<format>`` gives that clip's files, the same bytes ``gazeexport
+download names (POST, carrying the page's per-run token in ``X-Gazeexport-Token``);
+``/api/clip/<id>.<format>`` gives that clip's files, the same bytes ``gazeexport
 sample --ocean CODE --seed N --duration Ds --format glb,usda,vrma,csv`` writes (for ``--rig``: the
 character copy, its .vrma for a .vrm, and the track CSV). Requests are bounded: clips of at most
 ``MAX_VIEW_S`` seconds, one sampled at a time (another request meanwhile gets 429), the last
 ``KEPT_CLIPS`` kept; bad parameters get 400 and a one-line message the page shows.
+
+It answers only itself: a request whose Host is not 127.0.0.1:PORT or localhost:PORT (a DNS-rebinding
+page's), or whose Origin is another site's, gets 403; sampling takes POST with the token the server
+wrote into the page it served, so no other page can start it; a download's file name is sent as
+printable ASCII (with the UTF-8 name beside it, percent-encoded), so a character file's name cannot
+add a header; a client that leaves mid-answer ends its request quietly.
 """
 
 from __future__ import annotations
 
+import hmac
 import json
 import mimetypes
+import re
+import secrets
 import threading
 from collections import OrderedDict
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
 from pathlib import Path
-from urllib.parse import parse_qs, urlparse
+from urllib.parse import parse_qs, quote, urlparse
 
 from gazeexport.core.errors import InputError
 from gazeexport.core.parsing import parse_duration, parse_seed
@@ -33,6 +43,8 @@ KEPT_CLIPS = 8
 MODELS = ("events", "paper")
 DOWNLOADS = "glb,usda,vrma,csv"  # for a built-in rig; a character file: its copy (+ .vrma for a .vrm) and the CSV
 STATIC = resources.files("gazeexport.view") / "static"
+TOKEN_HEADER = "X-Gazeexport-Token"
+TOKEN_SLOT = b'<meta name="gazeexport-token" content="">'
 
 
 class Clips:
@@ -91,34 +103,78 @@ class Busy(InputError):
     """The server is sampling another clip."""
 
 
+def attachment(name: str) -> str:
+    """A Content-Disposition value for a download named ``name``: its printable ASCII letters, digits and
+    ``._-`` as they are and every other character as ``_``, plus the exact UTF-8 name percent-encoded."""
+    plain = re.sub(r"[^A-Za-z0-9._-]", "_", name) or "download"
+    return f"attachment; filename=\"{plain}\"; filename*=UTF-8''{quote(name, safe='')}"
+
+
 def make_server(character: CharacterChoice, port: int = 0) -> ThreadingHTTPServer:
     """The page's server on 127.0.0.1:``port`` (0: a free one), not yet serving."""
     clips = Clips(character)
+    token = secrets.token_urlsafe(24)
 
     class Handler(BaseHTTPRequestHandler):
         clips = None  # set below: the server's clips, for tests
 
+        def handle(self) -> None:
+            try:
+                super().handle()
+            except (BrokenPipeError, ConnectionResetError):
+                pass  # the client left; nothing to tell it
+
         def do_GET(self) -> None:  # noqa: N802 (the http.server name)
+            self._answer("GET")
+
+        def do_POST(self) -> None:  # noqa: N802
+            self._answer("POST")
+
+        def _answer(self, method: str) -> None:
             url = urlparse(self.path)
             try:
-                if url.path == "/":
-                    self._send(HTTPStatus.OK, (STATIC / "index.html").read_bytes(), "text/html; charset=utf-8")
+                refused = self._foreign()
+                if refused:
+                    self._json(HTTPStatus.FORBIDDEN, {"error": refused})
+                elif url.path == "/api/sample":
+                    if method != "POST":
+                        self._json(HTTPStatus.METHOD_NOT_ALLOWED, {"error": "sampling takes POST, from the page"})
+                    elif not hmac.compare_digest(self.headers.get(TOKEN_HEADER, ""), token):
+                        self._json(HTTPStatus.FORBIDDEN, {"error": "sampling takes the token of the page served here"})
+                    else:
+                        query = {key: values[0] for key, values in parse_qs(url.query).items()}
+                        self._json(HTTPStatus.OK, clips.sample(query))
+                elif method != "GET":
+                    self._json(HTTPStatus.METHOD_NOT_ALLOWED, {"error": f"{url.path[:60]} takes GET"})
+                elif url.path == "/":
+                    page = (STATIC / "index.html").read_bytes()
+                    page = page.replace(TOKEN_SLOT, TOKEN_SLOT.replace(b'content=""', f'content="{token}"'.encode()))
+                    self._send(HTTPStatus.OK, page, "text/html; charset=utf-8")
                 elif url.path.startswith("/static/"):
                     self._static(url.path.removeprefix("/static/"))
-                elif url.path == "/api/sample":
-                    query = {key: values[0] for key, values in parse_qs(url.query).items()}
-                    self._json(HTTPStatus.OK, clips.sample(query))
                 elif url.path.startswith("/api/clip/"):
                     clip_id, _, fmt = url.path.removeprefix("/api/clip/").partition(".")
                     name, data = clips.file(clip_id, fmt)
-                    disposition = {"Content-Disposition": f'attachment; filename="{name}"'}
-                    self._send(HTTPStatus.OK, data, "application/octet-stream", disposition)
+                    self._send(
+                        HTTPStatus.OK, data, "application/octet-stream", {"Content-Disposition": attachment(name)}
+                    )
                 else:
                     self._json(HTTPStatus.NOT_FOUND, {"error": f"nothing at {url.path[:60]}"})
             except Busy as error:
                 self._json(HTTPStatus.TOO_MANY_REQUESTS, {"error": str(error)})
             except InputError as error:
                 self._json(HTTPStatus.BAD_REQUEST, {"error": str(error)})
+
+        def _foreign(self) -> str:
+            """Why the request is not the page's own (a Host or Origin other than this server's), or ''."""
+            port = self.server.server_address[1]
+            hosts = {f"127.0.0.1:{port}", f"localhost:{port}"}
+            if self.headers.get("Host", "") not in hosts:
+                return f"this server answers only http://127.0.0.1:{port}/"
+            origin = self.headers.get("Origin")
+            if origin is not None and origin not in {f"http://{host}" for host in hosts}:
+                return "this server answers only its own page"
+            return ""
 
         def _static(self, name: str) -> None:
             root = Path(str(STATIC)).resolve()

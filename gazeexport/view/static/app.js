@@ -59,7 +59,10 @@ class Panel {
 
   async generate(query = this.query()) {
     this.say(`sampling ${query.ocean}...`);
-    const response = await fetch(`/api/sample?${new URLSearchParams(query)}`);
+    const response = await fetch(`/api/sample?${new URLSearchParams(query)}`, {
+      method: 'POST',
+      headers: { 'X-Gazeexport-Token': document.querySelector('meta[name="gazeexport-token"]').content },
+    });
     const result = await response.json();
     if (!response.ok) {
       this.say(result.error, true);
