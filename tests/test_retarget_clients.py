@@ -15,9 +15,7 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -30,10 +28,10 @@ from gazeexport.retarget import gltf_asset
 from gazeexport.retarget.avatar import load_avatar
 from gazeexport.retarget.motion import mapped_angles
 from gazeexport.validate import khronos
-from helpers.avatars import FAMILY, angle_deg, map_options, maps_for, truth_of
+from helpers.avatars import FAMILY, angle_deg, gltfpacked, map_options, maps_for, truth_of
 from helpers.glb_files import glb_of, read_glb
 from helpers.probes import ANGLE_TOLERANCE_DEG, WEIGHT_TOLERANCE, client_errors, nodding_errors, probe, to_usd
-from helpers.tools import REPO, require
+from helpers.tools import require
 from helpers.tracks import synthetic_track, write_track_csv
 
 DRIVEN = {  # the morph targets each family's gaze animation drives
@@ -248,20 +246,6 @@ def test_draco_primitives_look_targets_are_read_without_decoding(case, expected,
         assert expected in "\n".join(load_avatar(tmp_path / "draco.glb").character.report)
 
 
-GLTFPACK = REPO / "node_modules" / "gltfpack" / "cli.js"
-
-
-def gltfpacked(source: Path, target: Path) -> dict:
-    """``source`` compressed by gltfpack -cc (EXT_meshopt_compression, quantized); the new document."""
-    require(bool(shutil.which("node")) and GLTFPACK.exists(), "node and the npm package gltfpack (npm ci)")
-    run = subprocess.run(["node", str(GLTFPACK), "-i", str(source), "-o", str(target), "-cc"], capture_output=True)
-    assert run.returncode == 0, run.stderr.decode(errors="replace")
-    document, _ = read_glb(target)
-    assert "EXT_meshopt_compression" in document["extensionsRequired"]
-    assert any("EXT_meshopt_compression" in view.get("extensions", {}) for view in document["bufferViews"])
-    return document
-
-
 def test_meshopt_compressed_look_shapes_are_decoded_and_inspected(avatar_files, tmp_path, capsys):
     # gltfpack merges the two identical pupil materials (PupilRight's primitive joins PupilLeft's) and drops
     # the node names, but keeps every morph target and vertex: the same 420 eyeball vertices
@@ -392,7 +376,6 @@ bpy.ops.export_scene.gltf(filepath=sys.argv[2], export_format="GLB")
 def test_one_of_two_characters_in_a_blender_scene(avatar_files, tmp_path, capsys):
     """Two Ready Player Me characters in one scene, as Blender exports it (bone names repeat, so --map
     cannot tell them apart): we ask which; --character Bob turns Bob's eyes and blinks Bob's face only."""
-    import subprocess
     import sys
 
     scene_file = tmp_path / "two.glb"

@@ -7,6 +7,7 @@ import subprocess
 import threading
 import urllib.error
 import urllib.request
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -189,3 +190,72 @@ def test_a_character_that_cannot_be_animated_is_refused_when_view_starts(tmp_pat
     done = subprocess.run(view, capture_output=True, text=True, timeout=60, cwd=tmp_path)  # nothing is served
     assert done.returncode == 2 and done.stderr == refusal and refusal.count("\n") == 1  # the line sample prints
     assert "gazeexport view:" not in done.stdout
+
+
+PAGE_FAMILIES = ("readyplayerme", "vrm0", "vrm1", "draco", "meshopt")
+PAGE_TIMES = [0.5, 1.0, 2.0, 3.5]  # on key frames (60 fps), where the page's pose is the file's key
+
+
+@pytest.fixture(scope="module")
+def page_characters(avatar_files, tmp_path_factory) -> dict[str, Path]:
+    """family -> a character file: the Blender-built Ready Player Me, VRM 0.x (facing -Z) and VRM 1.0
+    avatars, and the Ready Player Me avatar Draco-compressed by Blender and meshopt-compressed by gltfpack."""
+    from helpers.avatars import draco_compressed, gltfpacked
+
+    folder = tmp_path_factory.mktemp("page_characters")
+    made = {family: avatar_files[family] for family in ("readyplayerme", "vrm0", "vrm1")}
+    made["draco"], made["meshopt"] = folder / "draco.glb", folder / "meshopt.glb"
+    draco_compressed(avatar_files["readyplayerme"], made["draco"])
+    gltfpacked(avatar_files["readyplayerme"], made["meshopt"])
+    return made
+
+
+def gaze_keys(data: bytes) -> dict[str, np.ndarray]:
+    """node name -> (keys, 4) rotations of the gaze animation (the last one) of a GLB's bytes."""
+    from gazeexport.formats import glb
+    from gazeexport.formats.accessors import AccessorReader
+
+    json_text, blob, _ = glb.split(data)
+    document = json.loads(json_text)
+    reader = AccessorReader(document, [blob or b""])
+    animation = document["animations"][-1]
+    keys = {}
+    for channel in animation["channels"]:
+        if channel["target"]["path"] == "rotation":
+            node = document["nodes"][channel["target"]["node"]]
+            keys[node["name"]] = reader.read(animation["samplers"][channel["sampler"]]["output"]).astype(float)
+    return keys
+
+
+@pytest.mark.parametrize("family", PAGE_FAMILIES)
+def test_the_page_frames_and_plays_each_familys_eyes(family, page_characters, tmp_path):
+    require(chromium_available(), "node, Debian's chromium and npm packages three + playwright-core")
+    httpd = make_server(CharacterChoice(rig=str(page_characters[family])), 0)
+    threading.Thread(target=httpd.serve_forever, daemon=True).start()
+    url = f"http://127.0.0.1:{httpd.server_address[1]}/"
+    try:
+        plan = {"query": {"ocean": "HMLHL", "seed": "2", "duration": "4", "model": "events"}, "times": PAGE_TIMES}
+        run = subprocess.run(
+            ["node", str(CLIENTS / "view_character_probe.mjs"), url, json.dumps(plan)],
+            capture_output=True,
+            text=True,
+            timeout=150,
+            cwd=REPO,
+        )
+        assert run.returncode == 0, run.stderr[-2000:]
+        report = json.loads(run.stdout)
+        assert report["errors"] == [] and report["result"], report["message"]
+        status, data = get(f"{url}api/clip/{report['result']['id']}.avatar")
+    finally:
+        httpd.shutdown()
+        httpd.server_close()
+    assert status == 200
+    keys = gaze_keys(data)
+    assert len(keys) == 2  # both eyes turn, as the file says at each key
+    for time, seen in zip(PAGE_TIMES, report["rotations"]):
+        for name, rotations in keys.items():
+            assert angle_deg(seen[name], rotations[int(round(time * 60))]) < 0.5, (family, name, time)
+    pixels = np.array(report["pixels"], float)
+    changed = [int(np.sum(np.abs(later - pixels[0]) > 8)) for later in pixels[1:]]
+    # the face fills the view, so the turning eyes change pixels (seen from behind, or as specks, they did not)
+    assert min(changed) >= 20, (family, changed)

@@ -4,13 +4,15 @@ with the ground truth the builder writes beside it, and the options each family 
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from .tools import CLIENTS
+from .glb_files import read_glb
+from .tools import CLIENTS, REPO, require
 
 AVATAR_BUILDER = CLIENTS / "build_avatar.py"
 AVATAR_FAMILIES = {
@@ -68,3 +70,35 @@ def angle_deg(a, b) -> float:
     """The angle between two vectors, in degrees."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     return float(np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1))))
+
+
+GLTFPACK = REPO / "node_modules" / "gltfpack" / "cli.js"
+DRACO_EXPORT = """
+import sys, bpy
+bpy.ops.wm.read_factory_settings(use_empty=True)
+bpy.ops.import_scene.gltf(filepath=sys.argv[-2])
+bpy.ops.export_scene.gltf(filepath=sys.argv[-1], export_format="GLB", export_draco_mesh_compression_enable=True,
+                          export_morph=True, export_animations=False)
+"""
+
+
+def gltfpacked(source: Path, target: Path) -> dict:
+    """``source`` compressed by gltfpack -cc (EXT_meshopt_compression, quantized); the new document."""
+    require(bool(shutil.which("node")) and GLTFPACK.exists(), "node and the npm package gltfpack (npm ci)")
+    run = subprocess.run(["node", str(GLTFPACK), "-i", str(source), "-o", str(target), "-cc"], capture_output=True)
+    assert run.returncode == 0, run.stderr.decode(errors="replace")
+    document, _ = read_glb(target)
+    assert "EXT_meshopt_compression" in document["extensionsRequired"]
+    assert any("EXT_meshopt_compression" in view.get("extensions", {}) for view in document["bufferViews"])
+    return document
+
+
+def draco_compressed(source: Path, target: Path) -> dict:
+    """``source`` imported into Blender and exported with Draco mesh compression (its own animations left
+    out), as a Blender user compresses a character; the new document."""
+    command = [sys.executable, "-c", DRACO_EXPORT, str(source), str(target)]
+    run = subprocess.run(command, capture_output=True, timeout=300)
+    assert run.returncode == 0 and target.exists(), run.stderr.decode(errors="replace")[-2000:]
+    document, _ = read_glb(target)
+    assert "KHR_draco_mesh_compression" in document["extensionsRequired"]
+    return document

@@ -1,13 +1,59 @@
 // gazeexport view: two panels (A, B), each samples a clip from the server (/api/sample) and
-// plays it on the head with three.js, looping, with play/pause, a time slider, the track's trace
-// and the clip's downloads. window.gazeexportView is what the tests drive.
+// plays it on the head or the user's character with three.js, looping, with play/pause, a time
+// slider, the track's trace and the clip's downloads. The camera frames the eyes the clip turns,
+// from the side the face is on, and orbits and zooms (OrbitControls); "Whole body" frames it all.
+// Draco and meshopt characters load with the decoders shipped beside three.js. window.gazeexportView
+// is what the tests drive.
 import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { DRACOLoader } from 'three/addons/loaders/DRACOLoader.js';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+import { MeshoptDecoder } from 'three/addons/libs/meshopt_decoder.module.js';
 
 const TRAITS = ['O', 'C', 'E', 'A', 'N'];
 const DEFAULT_CODES = { A: 'HMLHL', B: 'LHHLH' };
 const TRACE_COLOURS = { x: '#1f77b4', y: '#ff7f0e', pupil_mm: '#222' };
 const PUPIL_SCALE_MM = [1.5, 6]; // the trace's pupil axis: the default model's range (1.7-5.8 mm) fits
+const FACE_HALF_HEIGHT = 1.6; // the face view shows this many eye spacings above and below the eyes: brow to chin
+const EYE_SPACING_M = 0.063; // assumed where the clip turns fewer than two eyes
+
+const draco = new DRACOLoader().setDecoderPath('/static/vendor/three/examples/jsm/libs/draco/gltf/');
+const loader = new GLTFLoader().setDRACOLoader(draco).setMeshoptDecoder(MeshoptDecoder);
+
+// The eyes a clip turns (the nodes of its rotation tracks), else the meshes whose morph weights it
+// moves: what the face view frames.
+function animatedObjects(model, clip) {
+  const names = (suffix) => [...new Set(clip.tracks.filter((t) => t.name.endsWith(suffix)).map((t) => t.name.slice(0, -suffix.length)))];
+  const find = (list) => list.map((name) => model.getObjectByName(name)).filter(Boolean);
+  const eyes = find(names('.quaternion'));
+  return eyes.length ? { eyes, meshes: [] } : { eyes: [], meshes: find(names('.morphTargetInfluences')) };
+}
+
+// Where the camera stands and what it looks at: the face (the eyes centred, seen along the character's
+// forward: perpendicular to the line between the eyes and to up, as the mapping takes it, on the side
+// the face is on, so a VRM 0.x character facing -Z is seen from the front) or the whole character.
+function framing(model, clip, whole) {
+  model.updateMatrixWorld(true);
+  const box = new THREE.Box3().setFromObject(model, true);
+  const centre = box.getCenter(new THREE.Vector3());
+  const size = box.getSize(new THREE.Vector3());
+  const { eyes, meshes } = animatedObjects(model, clip);
+  const points = eyes.length
+    ? eyes.map((eye) => eye.getWorldPosition(new THREE.Vector3()))
+    : meshes.map((mesh) => new THREE.Box3().setFromObject(mesh, true).getCenter(new THREE.Vector3()));
+  const face = points.length ? points.reduce((sum, p) => sum.add(p), new THREE.Vector3()).divideScalar(points.length) : centre;
+  const outward = new THREE.Vector3(face.x - centre.x, 0, face.z - centre.z);
+  const front = eyes.length > 1 ? new THREE.Vector3().subVectors(points[0], points[1]).cross(new THREE.Vector3(0, 1, 0)) : outward.clone();
+  front.y = 0;
+  if (front.length() < 1e-6) front.set(0, 0, 1);
+  front.normalize();
+  if (front.dot(outward) < 0) front.negate();
+  const spacing = eyes.length > 1 ? points[0].distanceTo(points[1]) : EYE_SPACING_M;
+  const target = whole ? centre : face;
+  const halfHeight = whole ? 0.6 * Math.max(size.x, size.y) : FACE_HALF_HEIGHT * Math.max(spacing, 1e-3);
+  const distance = halfHeight / Math.tan(THREE.MathUtils.degToRad(15)) + (whole ? Math.max(size.x, size.z) / 2 : 0);
+  return { target, position: target.clone().addScaledVector(front, distance), distance };
+}
 
 class Panel {
   constructor(name) {
@@ -43,6 +89,10 @@ class Panel {
     sun.position.set(1, 2, 3);
     this.scene.add(sun);
     this.camera = new THREE.PerspectiveCamera(30, canvas.width / canvas.height, 0.01, 100);
+    this.controls = new OrbitControls(this.camera, canvas);
+    this.framingButton = node.querySelector('.framing');
+    this.whole = false;
+    this.framingButton.addEventListener('click', () => { this.whole = !this.whole; this.frameView(); });
     this.playing = false;
   }
 
@@ -68,8 +118,12 @@ class Panel {
       this.say(result.error, true);
       return null;
     }
-    const gltf = await new GLTFLoader().loadAsync(`/api/clip/${result.id}.${result.play}`);
-    this.show(gltf, result);
+    try {
+      this.show(await loader.loadAsync(`/api/clip/${result.id}.${result.play}`), result);
+    } catch (error) {
+      this.say(`the clip could not be shown: ${error.message || error}`, true);
+      return null;
+    }
     const made = `${result.code} from the ${result.model} model (${result.family}), seed ${query.seed}`;
     this.say(`${made}: ${result.track.time.at(-1).toFixed(1)} s`);
     return result;
@@ -81,17 +135,14 @@ class Panel {
     this.scene.add(this.model);
     this.result = result;
     this.drawTraceOnce();
+    this.clip = gltf.animations.at(-1); // the gaze: appended after a character's own animations
     this.mixer = new THREE.AnimationMixer(this.model);
-    this.action = this.mixer.clipAction(gltf.animations[0]);
+    this.action = this.mixer.clipAction(this.clip);
     this.action.setLoop(THREE.LoopRepeat).play();
-    this.duration = gltf.animations[0].duration;
+    this.duration = this.clip.duration;
     this.slider.max = String(this.duration);
-    this.slider.disabled = this.playButton.disabled = false;
-    const box = new THREE.Box3().setFromObject(this.model, true);
-    const centre = box.getCenter(new THREE.Vector3());
-    const size = box.getSize(new THREE.Vector3());
-    this.camera.position.set(centre.x, centre.y, box.max.z + (0.6 * Math.max(size.x, size.y)) / Math.tan(THREE.MathUtils.degToRad(15)));
-    this.camera.lookAt(centre);
+    this.slider.disabled = this.playButton.disabled = this.framingButton.disabled = false;
+    this.frameView();
     const links = this.node.querySelector('.downloads');
     links.replaceChildren('Download: ');
     for (const [fmt, name] of Object.entries(result.files)) {
@@ -102,6 +153,17 @@ class Panel {
       links.append(link);
     }
     this.setPlaying(true);
+  }
+
+  frameView() {
+    const view = framing(this.model, this.clip, this.whole);
+    this.camera.position.copy(view.position);
+    this.camera.near = view.distance / 100;
+    this.camera.far = view.distance * 100;
+    this.camera.updateProjectionMatrix();
+    this.controls.target.copy(view.target);
+    this.controls.update();
+    this.framingButton.textContent = this.whole ? 'Face' : 'Whole body';
   }
 
   setPlaying(playing) {
@@ -182,11 +244,27 @@ class Panel {
     this.seek(time);
     this.model.updateMatrixWorld(true);
     const rotations = {};
-    for (const name of ['LeftEye', 'RightEye']) {
-      const eye = this.model.getObjectByName(name);
-      if (eye) rotations[name] = eye.quaternion.toArray();
-    }
+    for (const eye of animatedObjects(this.model, this.clip).eyes) rotations[eye.name] = eye.quaternion.toArray();
     return rotations;
+  }
+
+  // The head canvas at ``time`` as 8-bit grey levels, every 2nd pixel of every 2nd row (for the tests).
+  pixels(time) {
+    this.setPlaying(false);
+    this.seek(time);
+    this.renderer.render(this.scene, this.camera);
+    const canvas = this.renderer.domElement;
+    const grab = new OffscreenCanvas(canvas.width, canvas.height).getContext('2d');
+    grab.drawImage(canvas, 0, 0);
+    const { data } = grab.getImageData(0, 0, canvas.width, canvas.height);
+    const grey = [];
+    for (let y = 0; y < canvas.height; y += 2) {
+      for (let x = 0; x < canvas.width; x += 2) {
+        const i = 4 * (y * canvas.width + x);
+        grey.push(Math.round((data[i] + data[i + 1] + data[i + 2]) / 3));
+      }
+    }
+    return grey;
   }
 }
 
@@ -206,6 +284,7 @@ window.gazeexportView = {
   errors,
   generate: (name, query) => panels[name].generate({ ...panels[name].query(), ...query }),
   eyeRotations: (name, time) => panels[name].eyeRotations(time),
+  pixels: (name, time) => panels[name].pixels(time),
   message: (name) => ({ text: panels[name].message.textContent, error: panels[name].message.classList.contains('error') }),
   playing: (name) => panels[name].playing,
   now: (name) => panels[name].now(),
