@@ -94,6 +94,9 @@ def test_paper_model_seams_are_invisible_over_ten_minutes(code):
         (["--ocean", "HMLHL", "--duration", "100h"], "at most 7200 s"),
         (["--ocean", "HMLHL", "--seed", "1.5"], "is not a whole number"),
         (["--ocean", "HMLHL", "--seed", "-3"], "is not a whole number"),
+        (["--ocean", "HMLHL", "--seed", "\uff11"], "is not a whole number"),  # full-width 1: int() would read it
+        (["--ocean", "HMLHL", "--duration", "\u0663s"], "is not a length of time"),  # Arabic-Indic 3
+        (["--ocean", "HMLHL", "--duration", "3\uff53"], "is not a length of time"),  # full-width s
         (["--ocean", "HMLHL", "--model", "/nonexistent/model"], "is missing"),
     ],
 )
