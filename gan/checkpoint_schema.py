@@ -152,12 +152,23 @@ class Pupil(Struct):
     offset_mm: _reals(-20.0, 20.0, 4, 1 + 3 * len(TRAITS))  # 1 + 3 traits
     traits: Literal[1, 5]
     range_mm: _reals(0.0, 20.0, 2, 2)
-    clip_offset_sd_mm: _real(ge=0.0, le=10.0)
-    wander_sd_mm: _real(ge=0.0, le=10.0)
-    wander_tau_s: _real(ge=1e-3, le=1e6)  # divides
+    # the slow level's deviation: an offset drawn once per clip and an AR(1) wander within it. A checkpoint
+    # of an earlier version has one AR(1) for both (level_sd_mm, level_tau_s): read as a wander, no offset
+    clip_offset_sd_mm: _real(ge=0.0, le=10.0) = 0.0
+    wander_sd_mm: _real(ge=0.0, le=10.0) | None = None
+    wander_tau_s: _real(ge=1e-3, le=1e6) | None = None  # divides
+    level_sd_mm: _real(ge=0.0, le=10.0) | None = None
+    level_tau_s: _real(ge=1e-3, le=1e6) | None = None
     code_level_range_mm: _reals(0.0, 20.0, 2, 2) | None = None  # the trained codes' mean levels
 
     def __post_init__(self) -> None:
+        wander, level = (self.wander_sd_mm, self.wander_tau_s), (self.level_sd_mm, self.level_tau_s)
+        current = None not in wander and level == (None, None)
+        earlier = None not in level and wander == (None, None) and self.clip_offset_sd_mm == 0.0
+        if not (current or earlier):
+            raise ValueError(
+                "the pupil fit takes wander_sd_mm and wander_tau_s (an earlier version: level_sd_mm and level_tau_s)"
+            )
         if len(self.offset_mm) != 1 + 3 * self.traits:
             raise ValueError(
                 f"offset_mm has {len(self.offset_mm)} values; {self.traits} traits take {1 + 3 * self.traits}"

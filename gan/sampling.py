@@ -82,6 +82,13 @@ def load_model(path: Path) -> Model:
     for the first and last class (which must give finite values of the architecture's shape)."""
     tensors, meta = load_checkpoint(path)
     check_model(meta, f"checkpoint {shown(path)}")
+    pupil = meta.get("pupil")
+    if isinstance(pupil, dict) and "level_sd_mm" in pupil:  # an earlier version's event model: one AR(1)
+        meta["pupil"] = {k: v for k, v in pupil.items() if not k.startswith("level_")} | {
+            "clip_offset_sd_mm": 0.0,
+            "wander_sd_mm": pupil["level_sd_mm"],
+            "wander_tau_s": pupil["level_tau_s"],
+        }
     architecture = meta["architecture"]
     labels = np.array([0, architecture["classes"] - 1])  # every embedding row there is: bins 0 and 2
     try:

@@ -153,3 +153,26 @@ def test_the_default_pupil_does_not_shimmer():
         chunks = (chunks - chunks.mean(axis=1, keepdims=True)) * np.hanning(scanpath.SPECTRUM_FRAMES)
         power = np.abs(np.fft.rfft(chunks, axis=1)) ** 2
         assert power[:, frequency >= scanpath.PUPIL_SIGNAL_HZ[1]].sum() < 0.01 * power.sum()
+
+
+def test_an_earlier_versions_pupil_fit_still_loads(tmp_path):
+    """A checkpoint written before the pupil's offset and wander were parted (one AR(1): level_sd_mm,
+    level_tau_s) loads as that AR(1) wander with no offset, and samples as its converted form does."""
+    import json
+    import shutil
+
+    from gan.sampling import SHIPPED, load_model
+
+    meta = json.loads((SHIPPED / "joint.json").read_text())
+    common = {k: v for k, v in meta["pupil"].items() if k not in ("clip_offset_sd_mm", "wander_sd_mm", "wander_tau_s")}
+    fits = {
+        "earlier": common | {"level_sd_mm": 0.7, "level_tau_s": 20.0},
+        "converted": common | {"clip_offset_sd_mm": 0.0, "wander_sd_mm": 0.7, "wander_tau_s": 20.0},
+    }
+    for name, fit in fits.items():
+        (tmp_path / name).mkdir()
+        shutil.copy(SHIPPED / "joint.safetensors", tmp_path / name / "joint.safetensors")
+        (tmp_path / name / "joint.json").write_text(json.dumps(meta | {"pupil": fit}))
+    old, new = (load_model(tmp_path / name / "joint") for name in ("earlier", "converted"))
+    assert old.meta["pupil"] == new.meta["pupil"]
+    np.testing.assert_array_equal(sample(old, 100, 5.0, 3).pupil_mm, sample(new, 100, 5.0, 3).pupil_mm)
