@@ -224,3 +224,22 @@ def test_a_batch_that_fails_unexpectedly_leaves_no_worker_behind(tmp_path, monke
     workers = [c for c in left if c.status() != psutil.STATUS_ZOMBIE and "spawn_main" in " ".join(c.cmdline())]
     assert not workers, [c.cmdline() for c in left]  # (multiprocessing's resource tracker may stay; it is no worker)
     assert len(list((tmp_path / "out").glob("*.glb"))) < 20  # the workers did not go on with the queue
+
+
+def test_a_stop_removes_what_a_row_cut_short_wrote_unrecorded_but_never_older_files(tmp_path):
+    """A worker ended by a stop after its file was in place, before its record arrived: the file goes (the
+    row is made again on resume); a file that was there before the run, and a recorded row's, stay."""
+    import os
+    import time
+
+    from gazeexport.jobs.batch import plan, read_manifest, remove_unrecorded
+
+    rows, _ = read_manifest(write(tmp_path, "name,ocean,format\ncut,HMLHL,glb\nold,HMLHL,glb\nkept,HMLHL,glb\n"))
+    rows, _ = plan(rows, tmp_path / "out")
+    (tmp_path / "out").mkdir()
+    since = time.time()
+    for name in ("cut", "old", "kept"):
+        (tmp_path / "out" / f"{name}.glb").write_bytes(b"glTF")
+    os.utime(tmp_path / "out" / "old.glb", (since - 3600, since - 3600))  # a user's file from before the run
+    remove_unrecorded(rows, {"kept": {"outputs": {"kept.glb": "digest"}}}, tmp_path / "out", since)
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["kept.glb", "old.glb"]

@@ -23,6 +23,7 @@ whose files are all there with those hashes is not redone.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import functools
 import hashlib
@@ -45,6 +46,7 @@ from gazeexport.jobs import CharacterChoice, Motion, Outputs, planned_paths, sam
 from gazeexport.jobs.batch_workers import ClusterRun, LocalRun, Stopped, remove_partials, signals
 
 COLUMNS = ("name", "ocean", "duration", "seed", "rig", "format", "loop")
+TIMESTAMP_SLACK_S = 2.0  # file systems round modification times (FAT: to 2 s); a file written this run is newer
 MAX_MANIFEST_BYTES = 16 * 2**20
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,199}")
 SUMMARY = "batch.json"
@@ -201,6 +203,7 @@ def run_batch(
         else:
             todo.append(row)
     log(f"{len(rows)} rows: {len(rows) - len(todo)} already done, {len(todo)} to make, {len(bad)} bad")
+    started = time.time() - TIMESTAMP_SLACK_S
     make = functools.partial(run_row, outdir=str(outdir.resolve()))  # a cluster's workers have their own cwd
     run = ClusterRun(todo, make, _connect(cluster)) if cluster else LocalRun(todo, make, _workers(jobs, todo))
 
@@ -219,6 +222,7 @@ def run_batch(
             for row, result in run.stop():
                 record(row, result)
             remove_partials(outdir)
+            remove_unrecorded(todo, records, outdir, started)
             write_files({summary_path: _summary_bytes(records)}, force=True)
         made = sum(row.name in records and "outputs" in records[row.name] for row in todo)
         raise BatchStopped(stopped.status, made, len(todo) - made) from None
@@ -228,6 +232,19 @@ def run_batch(
     write_files({summary_path: _summary_bytes(records)}, force=True)
     failed = sum("error" in record for record in records.values())
     return records, failed
+
+
+def remove_unrecorded(rows: list[Row], records: dict, outdir: Path, since: float) -> None:
+    """Remove the files that ``rows`` without a record of outputs wrote since ``since`` (a time.time()):
+    a worker ended by a stop after its files were in place but before its record arrived. Such a row is
+    made again on resume; older files (a user's, a previous run's) are left alone."""
+    for row in rows:
+        if "outputs" in records.get(row.name, {}):
+            continue
+        for path in planned_paths(CharacterChoice(row.rig), _outputs(row, outdir), row.ocean, row.seed).values():
+            with contextlib.suppress(OSError):
+                if path.is_file() and path.stat().st_mtime >= since:
+                    path.unlink()
 
 
 class BatchStopped(Exception):

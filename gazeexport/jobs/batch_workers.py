@@ -4,9 +4,11 @@ A run (``LocalRun``, ``ClusterRun``) takes the rows and a function making one ro
 ``finished()``: (row, record) as each row ends. ``stop()`` (on Ctrl-C or SIGTERM, which ``signals``
 turns into ``Stopped``) ends the run at once: it cancels the rows not started, ends the workers (a
 row being made is dropped, to be made again on resume) and returns the rows that had ended but were
-not yet handed out, so that every finished row is recorded. Local workers ignore SIGINT: a terminal's
-Ctrl-C, sent to the whole process group, is the batch's to handle. No worker outlives the run; the
-temporary files of the writes it cut short are for the caller to remove (``remove_partials``).
+not yet handed out, so that every finished row is recorded. A worker can be ended after its files
+are in place but before its record reaches the batch: the caller removes such unrecorded files. Local
+workers ignore SIGINT: a terminal's Ctrl-C, sent to the whole process group, is the batch's to handle.
+No worker outlives the run; the temporary files of the writes it cut short are for the caller to
+remove (``remove_partials``).
 """
 
 from __future__ import annotations
@@ -72,13 +74,13 @@ class LocalRun:
         self.pool.shutdown(wait=True)
 
     def stop(self) -> list[tuple[object, dict]]:
-        ended = _ended(self.pending)
         processes = list((self.pool._processes or {}).values())  # the executor has no public way to end them
         self.pool.shutdown(wait=False, cancel_futures=True)
         for process in processes:
             process.terminate()
         for process in processes:
             process.join(timeout=10)
+        ended = _ended(self.pending)  # after the workers are gone: a record that arrived meanwhile counts too
         self.pending = {}
         return ended
 
