@@ -257,3 +257,21 @@ def test_character_without_eyes_lists_what_was_searched(reference_glb, capsys):
     assert main(["export", str(write_track_csv(folder)), "--rig", str(folder / "blind.glb")]) == 2
     err = capsys.readouterr().err
     assert "LeftEye" in err and "eye.L" in err and "--map" in err and "eyeLook" in err
+
+
+@pytest.mark.parametrize(
+    "field, value, expected",
+    [
+        ("inputMaxValue", 3e38, "above 0 and at most 180"),
+        ("inputMaxValue", 0, "above 0 and at most 180"),
+        ("outputScale", -1e6, "from 0 to 90"),
+        ("outputScale", float("nan"), "from 0 to 90"),
+        ("outputScale", "15", "from 0 to 90"),
+    ],
+)
+def test_vrm_lookat_range_values_must_mean_an_angle(field, value, expected):
+    """A range map of 3e38 or -1e6 turned the eyes 180 degrees; such values are refused in one line."""
+    scene = _vrm1_scene()
+    scene.extensions["VRMC_vrm"]["lookAt"]["rangeMapVerticalUp"][field] = value
+    with pytest.raises(InputError, match=f"rangeMapVerticalUp.{field} .*{expected}"):
+        character_for(scene, "auto")

@@ -20,6 +20,7 @@ vertex (lids and skin only; no eye joint turns the eyeballs either).
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 
@@ -266,8 +267,8 @@ def _gaze_mode(profile: Profile, ext: dict) -> tuple[str, dict[str, tuple[float,
         default_out = 1.0 if by == "expressions" else 10.0
         ranges = {
             d: (
-                float((look.get(k) or {}).get("inputMaxValue", 90.0)),
-                float((look.get(k) or {}).get("outputScale", default_out)),
+                _range_value(look, k, "inputMaxValue", 90.0, MAX_INPUT_DEG),
+                _range_value(look, k, "outputScale", default_out, MAX_OUTPUT),
             )
             for d, k in keys.items()
         }
@@ -282,12 +283,35 @@ def _gaze_mode(profile: Profile, ext: dict) -> tuple[str, dict[str, tuple[float,
         }
         default_out = 1.0 if by == "expressions" else 10.0
         ranges = {
-            d: (float((first.get(k) or {}).get("xRange", 90.0)), float((first.get(k) or {}).get("yRange", default_out)))
+            d: (
+                _range_value(first, k, "xRange", 90.0, MAX_INPUT_DEG),
+                _range_value(first, k, "yRange", default_out, MAX_OUTPUT),
+            )
             for d, k in keys.items()
         }
     unit = "" if by == "expressions" else " deg"
     note = "the file's lookAt range maps " + ", ".join(f"{d} {i:g} deg -> {o:g}{unit}" for d, (i, o) in ranges.items())
     return by, ranges, note
+
+
+MAX_INPUT_DEG = 180.0  # a range map's input: degrees off straight ahead
+MAX_OUTPUT = 90.0  # a range map's output: degrees (no eye turns further in its socket) or a weight (clipped to 1)
+
+
+def _range_value(holder: dict, key: str, field: str, default: float, high: float) -> float:
+    """A VRM lookAt range map's ``field`` (``default`` when absent); InputError unless it is a finite number
+    from 0 to ``high`` (an input of 0 would divide by zero, so inputs must be above 0)."""
+    entry = holder.get(key)
+    value = entry.get(field, default) if isinstance(entry, dict) else default
+    inputs = field in ("inputMaxValue", "xRange")
+    valid = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if not valid or not (0 < value <= high if inputs else 0 <= value <= high):
+        shown_value = str(value)[:20]
+        raise InputError(
+            f"the VRM lookAt {key}.{field} is {shown_value}; it must be a number "
+            f"{'above 0 and at most' if inputs else 'from 0 to'} {high:g}"
+        )
+    return float(value)
 
 
 def _gaze_channels(profile: Profile, gaze_by: str) -> list[str]:
