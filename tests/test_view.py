@@ -1,5 +1,6 @@
 """The audition page: its server's limits (always), and the page in a real browser (Chromium)."""
 
+import contextlib
 import json
 import re
 import socket
@@ -21,14 +22,22 @@ from helpers.tools import CLIENTS, REPO, chromium_available, require
 from rigs import load_rig
 
 
+@contextlib.contextmanager
+def serving(character: CharacterChoice):
+    """The page's server for ``character``, serving on a thread: (server, its URL)."""
+    httpd = make_server(character, 0)
+    threading.Thread(target=httpd.serve_forever, daemon=True).start()
+    try:
+        yield httpd, f"http://127.0.0.1:{httpd.server_address[1]}/"
+    finally:
+        httpd.shutdown()
+        httpd.server_close()
+
+
 @pytest.fixture(scope="module")
 def server():
-    httpd = make_server(CharacterChoice(), 0)
-    thread = threading.Thread(target=httpd.serve_forever, daemon=True)
-    thread.start()
-    yield httpd, f"http://127.0.0.1:{httpd.server_address[1]}/"
-    httpd.shutdown()
-    httpd.server_close()
+    with serving(CharacterChoice()) as running:
+        yield running
 
 
 def get(url: str, headers: dict | None = None, method: str = "GET") -> tuple[int, bytes]:
@@ -135,6 +144,14 @@ def test_a_client_that_leaves_mid_answer_ends_quietly(server, capfd):
     assert "Traceback" not in capfd.readouterr().err
 
 
+def drive_page(probe: str, url: str, plan: dict) -> dict:
+    """What tests/clients/``probe`` reports after driving the page at ``url`` through ``plan`` in Chromium."""
+    command = ["node", str(CLIENTS / probe), url, json.dumps(plan)]
+    run = subprocess.run(command, capture_output=True, text=True, timeout=150, cwd=REPO)
+    assert run.returncode == 0, run.stderr[-2000:]
+    return json.loads(run.stdout)
+
+
 def angle_deg(a, b) -> float:
     return float(np.degrees(2 * np.arccos(min(1.0, abs(float(np.dot(a, b)))))))
 
@@ -149,15 +166,7 @@ def test_the_page_plays_two_codes_as_the_server_sampled_them(server):
         "times": times,
         "bad": {"ocean": "HMLHL", "seed": "0", "duration": "500", "model": "events"},
     }
-    run = subprocess.run(
-        ["node", str(CLIENTS / "view_probe.mjs"), url, json.dumps(plan)],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=REPO,
-    )
-    assert run.returncode == 0, run.stderr[-2000:]
-    report = json.loads(run.stdout)
+    report = drive_page("view_probe.mjs", url, plan)
     assert report["errors"] == []
     assert report["results"]["A"]["code"] == "HMLHL" and report["results"]["B"]["code"] == "LHHLH"
     assert report["results"]["A"]["family"] == "event MDN" and report["results"]["B"]["family"] == "paper cGAN"
@@ -230,25 +239,11 @@ def gaze_keys(data: bytes) -> dict[str, np.ndarray]:
 @pytest.mark.parametrize("family", PAGE_FAMILIES)
 def test_the_page_frames_and_plays_each_familys_eyes(family, page_characters, tmp_path):
     require(chromium_available(), "node, Debian's chromium and npm packages three + playwright-core")
-    httpd = make_server(CharacterChoice(rig=str(page_characters[family])), 0)
-    threading.Thread(target=httpd.serve_forever, daemon=True).start()
-    url = f"http://127.0.0.1:{httpd.server_address[1]}/"
-    try:
+    with serving(CharacterChoice(rig=str(page_characters[family]))) as (_, url):
         plan = {"query": {"ocean": "HMLHL", "seed": "2", "duration": "4", "model": "events"}, "times": PAGE_TIMES}
-        run = subprocess.run(
-            ["node", str(CLIENTS / "view_character_probe.mjs"), url, json.dumps(plan)],
-            capture_output=True,
-            text=True,
-            timeout=150,
-            cwd=REPO,
-        )
-        assert run.returncode == 0, run.stderr[-2000:]
-        report = json.loads(run.stdout)
+        report = drive_page("view_character_probe.mjs", url, plan)
         assert report["errors"] == [] and report["result"], report["message"]
         status, data = get(f"{url}api/clip/{report['result']['id']}.avatar")
-    finally:
-        httpd.shutdown()
-        httpd.server_close()
     assert status == 200
     keys = gaze_keys(data)
     assert len(keys) == 2  # both eyes turn, as the file says at each key

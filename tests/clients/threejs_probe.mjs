@@ -36,13 +36,10 @@ import http from 'node:http';
 import { readFile, writeFile } from 'node:fs/promises';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { chromium } from 'playwright-core';
+import { launchChromium } from './chromium.mjs';
 
 const TIMEOUT_MS = 60_000;
 const THREE_DIR = fileURLToPath(new URL('../../node_modules/three/', import.meta.url));
-const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic',
-  '--no-first-run', '--disable-background-networking', '--disable-component-update',
-  '--disable-sync', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'];
 const PAGE = `<!doctype html><meta charset="utf-8"><link rel="icon" href="data:,"><title>three.js probe</title>
 <script type="importmap">{"imports": {
   "three": "/node_modules/three/build/three.module.js",
@@ -253,7 +250,7 @@ async function probeInPage({ url, times, screenshot, animation }) {
 async function probe({ file, times, screenshot, animation }, state) {
   // Promises, so that the cleanup after a timeout also gets what is still starting.
   state.server = startServer(path.dirname(file) + path.sep);
-  state.browser = chromium.launch({ executablePath: '/usr/bin/chromium', args: CHROMIUM_ARGS });
+  state.browser = launchChromium();
   const [server, browser] = await Promise.all([state.server, state.browser]);
   const page = await browser.newPage();
   page.on('pageerror', (e) => state.fail(new Error(`page error: ${e.message}`)));

@@ -9,11 +9,7 @@
 // Exit code 1 with a message on stderr when the page cannot be driven (90 s timeout).
 
 import { writeFile } from 'node:fs/promises';
-import { chromium } from 'playwright-core';
-
-const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-  '--disable-background-networking', '--disable-component-update', '--disable-sync', '--use-angle=swiftshader',
-  '--enable-unsafe-swiftshader'];
+import { launchChromium, openViewPage } from './chromium.mjs';
 
 const [url, planJson, ...rest] = process.argv.slice(2);
 const screenshot = rest[0] === '--screenshot' ? rest[1] : null;
@@ -23,14 +19,9 @@ if (!url || !planJson) {
 }
 const plan = JSON.parse(planJson);
 const timer = setTimeout(() => { console.error('timed out after 90 s'); process.exit(1); }, 90_000);
-const browser = await chromium.launch({ executablePath: '/usr/bin/chromium', args: CHROMIUM_ARGS });
+const browser = await launchChromium();
 try {
-  const page = await browser.newPage({ viewport: { width: 1100, height: 800 } });
-  const errors = [];
-  page.on('console', (m) => m.type() === 'error' && errors.push(m.text()));
-  page.on('pageerror', (e) => errors.push(e.message));
-  await page.goto(url);
-  await page.waitForFunction(() => window.gazeexportView !== undefined);
+  const { page, errors } = await openViewPage(browser, url);
   const result = await page.evaluate((q) => window.gazeexportView.generate('A', q), plan.query);
   const message = await page.evaluate(() => window.gazeexportView.message('A'));
   const rotations = [];

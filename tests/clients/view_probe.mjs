@@ -13,11 +13,7 @@
 // Exit code 1 with a message on stderr when the page cannot be driven (60 s timeout).
 
 import { writeFile } from 'node:fs/promises';
-import { chromium } from 'playwright-core';
-
-const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-  '--disable-background-networking', '--disable-component-update', '--disable-sync', '--use-angle=swiftshader',
-  '--enable-unsafe-swiftshader'];
+import { launchChromium, openViewPage } from './chromium.mjs';
 
 const [url, planJson, ...rest] = process.argv.slice(2);
 const screenshot = rest[0] === '--screenshot' ? rest[1] : null;
@@ -27,14 +23,9 @@ if (!url || !planJson) {
 }
 const plan = JSON.parse(planJson);
 const timer = setTimeout(() => { console.error('timed out after 60 s'); process.exit(1); }, 60_000);
-const browser = await chromium.launch({ executablePath: '/usr/bin/chromium', args: CHROMIUM_ARGS });
+const browser = await launchChromium();
 try {
-  const page = await browser.newPage({ viewport: { width: 1100, height: 800 } });
-  const errors = [];
-  page.on('console', (m) => m.type() === 'error' && errors.push(m.text()));
-  page.on('pageerror', (e) => errors.push(e.message));
-  await page.goto(url);
-  await page.waitForFunction(() => window.gazeexportView !== undefined);
+  const { page, errors } = await openViewPage(browser, url);
   const results = {};
   for (const name of ['A', 'B']) {
     results[name] = await page.evaluate(([n, q]) => window.gazeexportView.generate(n, q), [name, plan[name]]);
