@@ -26,7 +26,7 @@ from .reference_skin import baked_surfaces
 EYE_RADIUS = 0.012
 EYE_CENTRES = {"LeftEye": (0.031, 0.125, 0.075), "RightEye": (-0.031, 0.125, 0.075)}
 IRIS_RADIUS = 0.006
-PUPIL_MM = (2.0, 8.0)
+PUPIL_MM = (1.5, 8.0)  # diameters at weight 0 and 1: the recordings' slow pupil (1.70-5.83 mm) plays unclipped
 LOOK_PITCH_DEG = 25.0
 """Eye pitch (up or down) at which an eyeLookUp / eyeLookDown target has weight 1."""
 

@@ -94,7 +94,8 @@ def test_unfiltered_animation_follows_the_track_exactly():
     for joint, q in curves.rotations.items():
         looked = np.array([quaternion_matrix(qi) @ [0, 0, 1] for qi in q])
         np.testing.assert_allclose(looked, expected[joint], atol=1e-9)
-    np.testing.assert_allclose(curves.weights["pupilDilateLeft"], (track.pupil_mm - 2.0) / 6.0, atol=1e-12)
+    low, high = rig.pupil_range_mm
+    np.testing.assert_allclose(curves.weights["pupilDilateLeft"], (track.pupil_mm - low) / (high - low), atol=1e-12)
     assert len(curves) == len(track) and curves.times[1] == pytest.approx(1 / 60)
 
 

@@ -25,7 +25,7 @@ def test_a_clip_reads_back_as_the_track_it_plays(tmp_path, capsys):
     np.testing.assert_allclose(clip.time, track.time - track.time[0], atol=1e-6)
     np.testing.assert_allclose(clip.x, track.x, atol=1e-3)  # the eyes converge: their mean is near the gaze
     np.testing.assert_allclose(clip.y, track.y, atol=1e-3)
-    np.testing.assert_allclose(clip.pupil_mm, track.pupil_mm, atol=1e-4)  # within the head's 2-8 mm
+    np.testing.assert_allclose(clip.pupil_mm, track.pupil_mm, atol=1e-4)  # within the head's 1.5-8 mm
     for first, stop in blink_runs(track.time, track.blink):  # the lids close just before a flag
         inside = (track.time >= first + 0.04) & (track.time <= stop - 0.04)
         assert clip.blink[inside].all()
