@@ -89,7 +89,7 @@ def landing_levels(rows: list[np.ndarray]) -> np.ndarray:
     return np.array([(events[:, 1:3] * events[:, :1]).sum(axis=0) / events[:, 0].sum() for events in rows])
 
 
-def calibrate_levels(generator, scale: dict, labels: np.ndarray, segments: list[np.ndarray], traits: int) -> list:
+def calibrate_levels(generator, scale: dict, labels: np.ndarray, segments: list[np.ndarray]) -> list:
     """The landing level offset ((1 + 3 traits) rows of x, y terms, rounded to 1e-4) that moves the landing
     levels of ``generator``'s scanpaths for ``labels`` to those of the ``segments`` (the training segments'
     (n, 3) events, one per label; those without a fixation left out); the generator is taken without an
@@ -100,6 +100,7 @@ def calibrate_levels(generator, scale: dict, labels: np.ndarray, segments: list[
     labels = np.asarray(labels)[kept]
     made = generator.scanpaths(scale, labels, CHAIN_S, np.random.default_rng(SEED))
     data = landing_levels([segments[k] for k in kept])
+    traits = generator.traits
     offset = additive_fit(labels, data, traits) - additive_fit(labels, landing_levels(list(made)), traits)
     return np.round(offset, 4).tolist()
 

@@ -165,7 +165,7 @@ def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = Tr
     log(f"landing temperature x, y {temperature}: the segments' 5 s landing spread x, y {target.round(4).tolist()}")
     segment_events = [segment.events() for segment in prepared.segments]
     levels = event_calibration.calibrate_levels(
-        NumpyEventMDN(tensors, architecture), scale.to_json(), segment_labels, segment_events, numpy_model.traits
+        NumpyEventMDN(tensors, architecture), scale.to_json(), segment_labels, segment_events
     )
     architecture["landing_level_offset"] = levels
     largest = np.abs(np.array(levels)[1:]).max(axis=0)

@@ -188,13 +188,11 @@ class NumpyEventMDN:
                 context = np.concatenate([context[:, 1:], event[:, None]], axis=1)
             return made
 
-        rows = _chain(step, len(labels), scale, seconds)
-        if self.landing_level_offset is None:
-            return rows
-        shift = bin_design(labels, self.traits) @ self.landing_level_offset  # (B, 2) device units
-        moved = np.abs(rows[..., 1:3] + shift[:, None, :])
-        rows[..., 1:3] = 1.0 - np.abs(1.0 - moved)
-        return rows
+        events = _chain(step, len(labels), scale, seconds)
+        if self.landing_level_offset is not None:
+            shift = bin_design(labels, self.traits) @ self.landing_level_offset  # (B, 2) device units
+            events[..., 1:3] = render.reflect(events[..., 1:3] + shift[:, None, :])
+        return events
 
 
 def _mlp(t: dict, h: np.ndarray) -> np.ndarray:

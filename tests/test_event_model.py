@@ -162,7 +162,7 @@ def test_landing_levels_are_calibrated_to_the_segments_per_trait_bin():
     labels = np.arange(60) * 4
     height = 0.35 + 0.15 * label_digits(labels, 5)[:, 0]  # the data: O low, medium, high look at 0.35, 0.5, 0.65
     segments = [np.array([[0.4, 0.5, y], [0.6, 0.5, y]]) for y in height]
-    levels = event_calibration.calibrate_levels(model.generator, SCALE, labels, segments + [np.zeros((0, 3))], 5)
+    levels = event_calibration.calibrate_levels(model.generator, SCALE, labels, segments + [np.zeros((0, 3))])
     assert len(levels) == 16 and all(len(row) == 2 for row in levels)
     calibrated = NumpyEventMDN(model.generator.t, model.meta["architecture"] | {"landing_level_offset": levels})
     made = event_calibration.landing_levels(list(calibrated.scanpaths(SCALE, labels, 60.0, np.random.default_rng(3))))
@@ -171,7 +171,7 @@ def test_landing_levels_are_calibrated_to_the_segments_per_trait_bin():
         assert abs(made[chosen, 1].mean() - (0.35 + 0.15 * b)) < 0.04
     assert np.all((made >= 0) & (made <= 1))
     with pytest.raises(ValueError, match="without a landing level offset"):
-        event_calibration.calibrate_levels(calibrated, SCALE, labels, segments, 5)
+        event_calibration.calibrate_levels(calibrated, SCALE, labels, segments)
 
 
 def test_blink_coupling_is_calibrated_on_what_the_renderer_makes():
