@@ -402,9 +402,9 @@ def batch(manifest, outdir, jobs, cluster) -> int:
 )
 def validate(files, character) -> int:
     """Check files with the format's reference validator and our own checks; exit 1 on errors."""
-    from gazeexport.validate import validate_file
+    from gazeexport.validate import validate_files
 
-    reports = [validate_file(path, character) for path in files]
+    reports = validate_files(list(files), character)
     for report in reports:
         click.echo(report.text())
     return 0 if all(report.ok for report in reports) else 1

@@ -120,6 +120,14 @@ class AccessorReader:
         self._decode_views(index)
         return read_accessor(self.document, self.buffers, index)
 
+    def floats(self, index: int) -> np.ndarray:
+        """read(index) as float64, a normalized integer accessor (KHR_mesh_quantization) mapped as the
+        specification maps it: unsigned to [0, 1], signed to [-1, 1]."""
+        values = self.read(index)
+        if not self.document["accessors"][index].get("normalized") or values.dtype.kind == "f":
+            return values.astype(np.float64)
+        return np.maximum(values.astype(np.float64) / float(np.iinfo(values.dtype).max), -1.0)
+
     def _decode_views(self, index: int) -> None:
         accessors = self.document.get("accessors")
         if not isinstance(accessors, list) or not isinstance(index, int) or not 0 <= index < len(accessors):

@@ -39,8 +39,6 @@ EYE_PART = re.compile(
     re.IGNORECASE,
 )
 MOVED_FRACTION = 1e-3  # of an eyeball primitive's size: a smaller delta is float noise, not a turn
-NORMALIZED_SCALE = {np.dtype(np.int8): 127.0, np.dtype(np.uint8): 255.0, np.dtype(np.int16): 32767.0}
-NORMALIZED_SCALE[np.dtype(np.uint16)] = 65535.0
 
 
 @dataclass(frozen=True)
@@ -170,13 +168,8 @@ class GltfShapes:
                 doc, [buffer_data(self.asset.path, doc, i, self.asset.bin_chunk) for i in range(count)]
             )
         try:
-            values = self._reader.read(accessor)
+            return self._reader.floats(accessor)
         except UndecodableView:
             raise
         except ValueError as error:
             raise InputError(f"{shown(self.asset.path)}: {error}") from None
-        scale = NORMALIZED_SCALE.get(values.dtype) if doc["accessors"][accessor].get("normalized") else None
-        values = values.astype(np.float64)
-        if scale:
-            values = np.maximum(values / scale, -1.0)
-        return values

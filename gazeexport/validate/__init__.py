@@ -18,16 +18,19 @@ from gazeexport.formats.suffixes import USD, VALIDATED, suffix
 from .report import FileReport
 
 
-def validate_file(path: Path, character: Path | None = None) -> FileReport:
-    """A report for one file; InputError if it (or ``character``) is missing or of a format we cannot check.
-    ``character``: the file it was made for, whose own findings count as inherited (module docstring)."""
-    report = _checked(Path(path))
-    if character is not None:
-        report.inherit(_checked(Path(character)))
-    return report
+def validate_files(paths: list[Path], character: Path | None = None) -> list[FileReport]:
+    """A report per file; ``character``: the file they were made for (checked once), whose own findings
+    count as inherited (module docstring). InputError as validate_file's."""
+    its_own = validate_file(character) if character is not None else None
+    reports = [validate_file(path) for path in paths]
+    for report in reports if its_own is not None else ():
+        report.inherit(its_own)
+    return reports
 
 
-def _checked(path: Path) -> FileReport:
+def validate_file(path: Path) -> FileReport:
+    """A report for one file; InputError if it is missing or of a format we cannot check."""
+    path = Path(path)
     check_regular(path, "file", MAX_ASSET_FILE_BYTES)
     if suffix(path) not in VALIDATED:
         raise InputError(f"cannot validate {shown(path)}: known extensions are {', '.join(sorted(VALIDATED))}")

@@ -113,7 +113,7 @@ def _check_animation(add, gltf: dict, reader: AccessorReader, a: int, animation:
             animated.append(label)
             sampler = animation["samplers"][channel["sampler"]]
             times = reader.read(sampler["input"])[:, 0]
-            values = _as_stored(reader.read(sampler["output"]), gltf["accessors"][sampler["output"]])
+            values = reader.floats(sampler["output"])
             interpolation = sampler.get("interpolation", "LINEAR")
             _check_channel(add, label, target["path"], interpolation, times, values, gltf, node)
 
@@ -147,15 +147,6 @@ def _check_channel(add, label, path, interpolation, times, values, gltf, node) -
             add("error", f"{label}: {values.size} weights for {len(times)} keys x {targets} targets")
         elif np.any((values < -1e-6) | (values > 1 + 1e-6)):
             add("warning", f"{label}: weights outside [0, 1]")
-
-
-def _as_stored(values: np.ndarray, accessor: dict) -> np.ndarray:
-    """Keyframe values as floats: a normalized integer accessor (KHR_mesh_quantization, as gltfpack writes
-    rotations and weights) scaled to [-1, 1] or [0, 1] as the specification maps it."""
-    if not accessor.get("normalized") or values.dtype.kind == "f":
-        return values
-    top = float(np.iinfo(values.dtype).max)
-    return np.maximum(values.astype(np.float64) / top, -1.0)
 
 
 def _target_count(mesh: dict) -> int:
