@@ -1,6 +1,6 @@
 """What a written clip plays, read back as a track: for plotting a .glb or .gltf like a track CSV.
 
-Reads our channel convention (README, "Conventions and choices"): the ``LeftEye`` and
+Reads our channel convention (docs/formats.md, "Conventions and choices"): the ``LeftEye`` and
 ``RightEye`` nodes' rotation channels (local to a head at rest, eyes looking along +Z) and the
 ``eyeBlink*`` and ``pupilDilate*`` morph weights. The gaze is the mean of the two eyes'
 directions, turned back into device space; the pupil is read on the reference head's scale

@@ -1,6 +1,6 @@
 """GazeTrack: recorded or sampled eye behaviour over time, and its CSV exchange format.
 
-Conventions (the data set's; README, "The track CSV"):
+Conventions (the data set's; docs/formats.md, "The track CSV"):
 - ``time``: seconds, strictly increasing.
 - ``x``, ``y``: gaze in device space, [0, 1] each; x grows to the wearer's right, y grows
   downward (image rows); (0.5, 0.5) is straight ahead.

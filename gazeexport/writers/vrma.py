@@ -1,6 +1,6 @@
 """VRM Animation writer (VRMC_vrm_animation-1.0): a baked Behaviour -> .vrma bytes, a GLB for VRM runtimes.
 
-What it writes (README ".vrma (VRM Animation)"): four root nodes and one animation, no humanoid,
+What it writes (docs/formats.md, ".vrma (VRM Animation)"): four root nodes and one animation, no humanoid,
 no mesh. Node 0 ``lookAt`` (the extension's lookAt node): its rotation is the cyclopean gaze,
 the roll-free look rotation turning +Z onto the gaze direction, q = R_Y(yaw) R_X(-pitch) with
 yaw and pitch in degrees as gazeexport.core.gaze has them (yaw + toward the character's left
