@@ -9,7 +9,7 @@ against each real reference (``bridged``: the windows compared everywhere else, 
 bridged; ``well-tracked``: windows with no loss, when given), folded by participant, with the
 real-vs-real control (two halves of the reference's participants) beside it. Each synthetic window is
 an independent draw, so the synthetic windows are dealt to the reference's participants' folds in turn.
-``TARGETS`` are the bars the README states.
+``TARGETS`` are the bars docs/realism.md states.
 """
 
 from __future__ import annotations
