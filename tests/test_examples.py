@@ -1,4 +1,4 @@
-"""The scripts in examples/ run as the README says and make valid files."""
+"""The scripts in examples/ run as the README and docs/ say and make valid files."""
 
 import subprocess
 import sys
