@@ -63,10 +63,14 @@ def _umask() -> int:
     return mask
 
 
-def write_files(contents: dict[Path, bytes], force: bool = False, base: Path | None = None) -> list[Path]:
+def write_files(
+    contents: dict[Path, bytes], force: bool = False, base: Path | None = None, durable: bool = False
+) -> list[Path]:
     """Write every ``path -> bytes`` pair, or none of them; returns the paths written.
 
     ``base``: missing folders below it are made (a .gltf copy's ``textures/`` folder).
+    ``durable``: each file's bytes reach the disk (fsync) before it is renamed into place, and each
+    folder's new names after, so a power cut leaves the old file or the new one, never an empty one.
     """
     paths = list(contents)
     mode = 0o666 & ~_umask()
@@ -80,14 +84,35 @@ def write_files(contents: dict[Path, bytes], force: bool = False, base: Path | N
             temporaries.append((Path(name), path))
             with os.fdopen(handle, "wb") as stream:
                 stream.write(data)
+                if durable:
+                    stream.flush()
+                    os.fsync(stream.fileno())
             os.chmod(name, mode)
         for temporary, path in temporaries:
             os.replace(temporary, path)
+        if durable:
+            for folder in {path.parent for path in paths}:
+                fsync_folder(folder)
     except OSError as error:
         for temporary, _ in temporaries:
             temporary.unlink(missing_ok=True)
         raise InputError(f"cannot write {shown(path)}: {error.strerror}") from error
     return paths
+
+
+def fsync_folder(folder: Path) -> None:
+    """Flush ``folder``'s entries (a file created or renamed in it) to the disk; a no-op where folders cannot
+    be opened (Windows)."""
+    try:
+        handle = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        return
+    try:
+        os.fsync(handle)
+    except OSError:  # some file systems refuse fsync on a folder; the file's own fsync has been done
+        pass
+    finally:
+        os.close(handle)
 
 
 def write_folder(path: Path, contents: dict[str, bytes], force: bool = False) -> list[Path]:
