@@ -370,7 +370,7 @@ def view(rig_name, profile, maps, port, no_browser) -> None:
     "outdir",
     type=click.Path(path_type=Path, file_okay=False),
     required=True,
-    help="Folder for every row's files and batch.json (made if missing).",
+    help="Folder for every row's files and batch.jsonl, the record resume reads (made if missing).",
 )
 @click.option("--jobs", type=click.IntRange(min=1), help="Local worker processes (default: one per core).")
 @click.option(
@@ -380,16 +380,19 @@ def view(rig_name, profile, maps, port, no_browser) -> None:
 )
 def batch(manifest, outdir, jobs, cluster) -> int:
     """Many clips from a manifest CSV (columns name, ocean, duration, seed, rig, format, loop; see the README),
-    in parallel; an interrupted batch resumes with the same command; exit 1 if a row failed; Ctrl-C or SIGTERM
-    stops it at once, records every finished row and exits 130 or 143."""
+    in parallel. Each finished row is appended to OUTDIR/batch.jsonl (one JSON line: its files' SHA-256, size
+    and mtime), so an interrupted batch, even killed, resumes with the same command; a row whose files still
+    have the recorded size and mtime (or else SHA-256) is not made again. Exit 1 if a row failed; Ctrl-C or
+    SIGTERM stops it at once, records every finished row and exits 130 or 143."""
     from gazeexport.jobs.batch import BatchStopped, run_batch
+    from gazeexport.jobs.batch_record import RECORD
 
     try:
         records, failed = run_batch(manifest, outdir, jobs, cluster, click.echo)
-    except BatchStopped as stopped:  # Ctrl-C or SIGTERM: every finished row is in batch.json
+    except BatchStopped as stopped:  # Ctrl-C or SIGTERM: every finished row is in batch.jsonl
         click.echo(f"gazeexport batch: {stopped}", err=True)
         return stopped.status
-    click.echo(f"{len(records) - failed} rows done, {failed} failed; summary in {outdir / 'batch.json'}")
+    click.echo(f"{len(records) - failed} rows done, {failed} failed; summary in {outdir / RECORD}")
     return 1 if failed else 0
 
 

@@ -1,5 +1,6 @@
 """gazeexport batch: a manifest's clips on local workers and on a Dask cluster, the same bytes as
-sample, bad rows skipped with their line, nothing written twice, and resuming where it stopped."""
+sample, bad rows skipped with their line, nothing written twice, and resuming where it stopped: from
+the appended record (batch.jsonl) however the batch ended, trusting a file's size and mtime before its hash."""
 
 import hashlib
 import json
@@ -46,18 +47,35 @@ def expected(folder: Path) -> dict[str, bytes]:
 
 
 def made(folder: Path) -> dict[str, bytes]:
-    return {path.name: path.read_bytes() for path in folder.iterdir() if path.name != "batch.json"}
+    return {path.name: path.read_bytes() for path in folder.iterdir() if path.name != "batch.jsonl"}
+
+
+def record_of(folder: Path) -> dict[str, dict]:
+    """OUTDIR/batch.jsonl as rows by name (a later line for a row supersedes an earlier one); every line whole."""
+    data = (folder / "batch.jsonl").read_bytes()
+    assert not data or data.endswith(b"\n")
+    rows = {}
+    for line in data.splitlines():
+        value = json.loads(line)
+        rows[value.pop("row")] = value
+    return rows
+
+
+def assert_recorded_files(folder: Path, record: dict) -> None:
+    """Each recorded file is there with the recorded SHA-256, size and mtime_ns."""
+    for path, entry in record["outputs"].items():
+        info = (folder / path).stat()
+        assert hashlib.sha256((folder / path).read_bytes()).hexdigest() == entry["sha256"]
+        assert (entry["size"], entry["mtime_ns"]) == (info.st_size, info.st_mtime_ns)
 
 
 def test_rows_run_on_local_workers_and_write_what_sample_writes(tmp_path, capsys):
     assert main(["batch", str(write(tmp_path, MANIFEST)), "-o", str(tmp_path / "out"), "--jobs", "2"]) == 0
     assert made(tmp_path / "out") == expected(tmp_path / "sampled")
-    summary = json.loads((tmp_path / "out" / "batch.json").read_text())
+    summary = record_of(tmp_path / "out")
     assert [summary[name]["line"] for name in ("calm", "busy", "idle")] == [2, 3, 4]
-    for record in summary.values():  # the recorded hashes are those of the files written
-        assert record["outputs"] == {
-            n: hashlib.sha256((tmp_path / "out" / n).read_bytes()).hexdigest() for n in record["outputs"]
-        }
+    for record in summary.values():  # the recorded hashes and stats are those of the files written
+        assert_recorded_files(tmp_path / "out", record)
     assert set(summary["busy"]["outputs"]) == {"busy.glb", "busy.usda", "busy.csv"}
 
 
@@ -67,7 +85,7 @@ def test_bad_rows_are_skipped_with_their_line_and_the_rest_go_on(tmp_path, capsy
     out = capsys.readouterr().out
     assert "manifest line 5: OCEAN code 'XYZ'" in out and "manifest line 6: name '../escape'" in out
     assert "manifest line 7: unknown format 'obj'" in out
-    summary = json.loads((tmp_path / "out" / "batch.json").read_text())
+    summary = record_of(tmp_path / "out")
     assert {key for key, record in summary.items() if "error" in record} == {"line 5", "line 6", "line 7"}
     assert sorted(made(tmp_path / "out")) == ["busy.csv", "busy.glb", "busy.usda", "calm.csv", "calm.glb", "idle.glb"]
 
@@ -104,6 +122,154 @@ def test_an_interrupted_batch_resumes_without_redoing_what_is_done(tmp_path, cap
     assert "3 rows: 2 already done, 1 to make" in capsys.readouterr().out
 
 
+def _counting_hashes(monkeypatch) -> list[Path]:
+    """Count the files resume reads to hash (batch_record.file_entry in this process); the paths read."""
+    from gazeexport.jobs import batch_record
+
+    read, real = [], batch_record.file_entry
+    monkeypatch.setattr(batch_record, "file_entry", lambda path: read.append(Path(path).name) or real(path))
+    return read
+
+
+def test_resume_trusts_size_and_mtime_and_rehashes_only_a_file_whose_stat_changed(tmp_path, capsys, monkeypatch):
+    import os
+
+    manifest, out = write(tmp_path, MANIFEST), tmp_path / "out"
+    assert main(["batch", str(manifest), "-o", str(out), "--jobs", "1"]) == 0
+    first = made(out)
+    hashed = _counting_hashes(monkeypatch)
+    capsys.readouterr()
+    assert main(["batch", str(manifest), "-o", str(out)]) == 0
+    assert "3 rows: 3 already done, 0 to make" in capsys.readouterr().out
+    assert hashed == []  # every size and mtime_ns matched: nothing read
+    info = (out / "calm.glb").stat()
+    os.utime(out / "calm.glb", ns=(info.st_atime_ns, info.st_mtime_ns + 10**9))  # touched, the same bytes
+    assert main(["batch", str(manifest), "-o", str(out)]) == 0
+    assert "3 rows: 3 already done, 0 to make" in capsys.readouterr().out
+    assert hashed == ["calm.glb"]  # read once, the hash matched
+    assert record_of(out)["calm"]["outputs"]["calm.glb"]["mtime_ns"] == info.st_mtime_ns + 10**9
+    assert main(["batch", str(manifest), "-o", str(out)]) == 0
+    assert hashed == ["calm.glb"]  # the new mtime was recorded: not read again
+    changed = bytearray(first["busy.csv"])
+    changed[-2] ^= 1  # the same size, other bytes, a new mtime
+    (out / "busy.csv").write_bytes(changed)
+    os.utime(out / "busy.csv", ns=(info.st_atime_ns, info.st_mtime_ns + 2 * 10**9))
+    assert main(["batch", str(manifest), "-o", str(out)]) == 0
+    assert "3 rows: 2 already done, 1 to make" in capsys.readouterr().out
+    assert hashed == ["calm.glb", "busy.csv"]
+    assert made(out) == first
+    for record in record_of(out).values():
+        assert_recorded_files(out, record)
+
+
+def test_a_killed_batch_keeps_every_finished_row_and_resumes_the_rest(tmp_path, capsys):
+    """kill -9 of the batch and its workers (nothing runs a clean-up): every row recorded before is whole
+    in batch.jsonl, its files as recorded, and the same command makes only the others."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    rows = "".join(f"clip{k},HMLHL,10m,{k},glb,\n" for k in range(8))
+    manifest, out = write(tmp_path, "name,ocean,duration,seed,format,loop\n" + rows), tmp_path / "out"
+    command = [sys.executable, "-m", "gazeexport", "batch", str(manifest), "-o", str(out), "--jobs", "2"]
+    batch = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while _recorded_lines(out) < 2 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.killpg(batch.pid, signal.SIGKILL)  # the batch and its workers, at once
+    batch.wait(timeout=30)
+    recorded = record_of(out)
+    assert 2 <= len(recorded) < 8 and all("outputs" in record for record in recorded.values())
+    for record in recorded.values():
+        assert_recorded_files(out, record)
+    assert main(["batch", str(manifest), "-o", str(out), "--jobs", "2"]) == 0
+    assert f"8 rows: {len(recorded)} already done, {8 - len(recorded)} to make" in capsys.readouterr().out
+    resumed = record_of(out)
+    assert sorted(resumed) == [f"clip{k}" for k in range(8)]
+    assert {name: resumed[name] for name in recorded} == recorded  # kept as they were
+    for record in resumed.values():
+        assert_recorded_files(out, record)
+
+
+def test_a_torn_last_line_is_ignored_and_its_row_made_again(tmp_path, capsys):
+    manifest, out = write(tmp_path, MANIFEST), tmp_path / "out"
+    assert main(["batch", str(manifest), "-o", str(out), "--jobs", "1"]) == 0
+    first = made(out)
+    data = (out / "batch.jsonl").read_bytes()
+    last = data.rstrip(b"\n").rfind(b"\n") + 1
+    torn = json.loads(data[last:])["row"]
+    (out / "batch.jsonl").write_bytes(data[: last + (len(data) - last) // 2])  # a write cut short by kill -9
+    capsys.readouterr()
+    assert main(["batch", str(manifest), "-o", str(out), "--jobs", "1"]) == 0
+    log = capsys.readouterr().out
+    assert "batch.jsonl line 3 was cut short (an interrupted write); its row is made again" in log
+    assert "3 rows: 2 already done, 1 to make, 0 bad" in log
+    assert sorted(record_of(out)) == ["busy", "calm", "idle"] and torn in record_of(out)  # whole lines again
+    assert made(out) == first
+
+
+def test_a_later_line_for_a_row_supersedes_an_earlier_one(tmp_path, capsys):
+    manifest, out = write(tmp_path, MANIFEST), tmp_path / "out"
+    assert main(["batch", str(manifest), "-o", str(out), "--jobs", "1"]) == 0
+    with open(out / "batch.jsonl", "a") as record:
+        record.write(json.dumps({"row": "calm", "line": 2, "error": "failed in a later run"}) + "\n")
+    capsys.readouterr()
+    assert main(["batch", str(manifest), "-o", str(out), "--jobs", "1"]) == 0
+    assert "3 rows: 2 already done, 1 to make" in capsys.readouterr().out
+    assert "outputs" in record_of(out)["calm"] and (out / "batch.jsonl").read_text().count("\n") == 3
+
+
+def test_a_corrupt_record_line_is_a_one_line_error_and_nothing_runs(tmp_path, capsys, monkeypatch):
+    from gazeexport.jobs import batch_record
+
+    manifest, out = write(tmp_path, MANIFEST), tmp_path / "out"
+    assert main(["batch", str(manifest), "-o", str(out), "--jobs", "1"]) == 0
+    lines = (out / "batch.jsonl").read_bytes().splitlines(keepends=True)
+    for bad, reason in (
+        (b'{"row": "calm", "line": 2,\n', "line 2: the JSON does not parse ("),
+        (b"[1, 2]\n", "line 2 is not a row's record (a JSON object with a 'row' name)"),
+        (b'{"line": 2}\n', "line 2 is not a row's record"),
+    ):
+        (out / "batch.jsonl").write_bytes(lines[0] + bad + b"".join(lines[1:]))
+        (out / "calm.glb").unlink(missing_ok=True)  # a row to make, were the record read past the error
+        capsys.readouterr()
+        assert main(["batch", str(manifest), "-o", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert f"batch record {out / 'batch.jsonl'} {reason}" in err and err.count("\n") == 1, err
+        assert "remove that line (its row is made again)" in err
+        assert not (out / "calm.glb").exists()  # nothing ran
+    (out / "batch.jsonl").write_bytes(b"".join(lines))
+    monkeypatch.setattr(batch_record, "MAX_BATCH_RECORD_BYTES", 100)
+    assert main(["batch", str(manifest), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "batch record" in err and "at most 100 are read" in err and err.count("\n") == 1
+
+
+def test_a_single_object_batch_json_resumes_and_is_replaced(tmp_path, capsys, monkeypatch):
+    """A batch.json record (one JSON object of the rows, a file's SHA-256 alone): its rows still done are
+    carried into batch.jsonl (each file hashed once), the others made again, and batch.json goes."""
+    manifest, out = write(tmp_path, MANIFEST), tmp_path / "out"
+    assert main(["batch", str(manifest), "-o", str(out), "--jobs", "1"]) == 0
+    first = made(out)
+    old = {
+        name: {**record, "outputs": {path: entry["sha256"] for path, entry in record["outputs"].items()}}
+        for name, record in record_of(out).items()
+    }
+    (out / "batch.jsonl").unlink()
+    (out / "batch.json").write_text(json.dumps(old, indent=1) + "\n")
+    (out / "idle.glb").write_bytes(b"half a file")  # not what was recorded
+    hashed = _counting_hashes(monkeypatch)
+    capsys.readouterr()
+    assert main(["batch", str(manifest), "-o", str(out), "--jobs", "1"]) == 0
+    assert "3 rows: 2 already done, 1 to make, 0 bad" in capsys.readouterr().out
+    assert sorted(hashed) == ["busy.csv", "busy.glb", "busy.usda", "calm.csv", "calm.glb", "idle.glb"]
+    assert not (out / "batch.json").exists() and made(out) == first
+    for record in record_of(out).values():
+        assert_recorded_files(out, record)
+
+
 def test_rows_run_as_tasks_on_a_dask_cluster(tmp_path, capsys):
     try:
         from distributed import LocalCluster
@@ -138,7 +304,7 @@ def test_an_unreachable_cluster_is_one_line(tmp_path, capsys):
 
 def _stop_mid_batch(tmp_path: Path, signals: list[int]) -> tuple[int, str, dict, Path, list]:
     """Start a 40-row batch on 2 local workers, wait for its first recorded row, send ``signals`` to the
-    batch (the first one, then the rest a moment later); (exit status, stderr, batch.json, OUTDIR, the
+    batch (the first one, then the rest a moment later); (exit status, stderr, batch.jsonl, OUTDIR, the
     batch's child processes as psutil.Process)."""
     import os
     import subprocess
@@ -153,7 +319,7 @@ def _stop_mid_batch(tmp_path: Path, signals: list[int]) -> tuple[int, str, dict,
     command = [sys.executable, "-m", "gazeexport", "batch", str(manifest), "-o", str(out), "--jobs", "2"]
     batch = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
-    while not (out / "batch.json").exists() and time.monotonic() < deadline:
+    while not _recorded_lines(out) and time.monotonic() < deadline:  # the record exists from the start
         time.sleep(0.05)
     workers = psutil.Process(batch.pid).children(recursive=True)
     for k, number in enumerate(signals):
@@ -161,7 +327,14 @@ def _stop_mid_batch(tmp_path: Path, signals: list[int]) -> tuple[int, str, dict,
             time.sleep(0.3)
         os.kill(batch.pid, number)
     _, err = batch.communicate(timeout=60)
-    return batch.returncode, err, json.loads((out / "batch.json").read_text()), out, workers
+    return batch.returncode, err, record_of(out), out, workers
+
+
+def _recorded_lines(out: Path) -> int:
+    try:
+        return (out / "batch.jsonl").read_bytes().count(b"\n")
+    except FileNotFoundError:
+        return 0
 
 
 def _assert_clean_stop(err: str, record: dict, out: Path, workers: list) -> None:
@@ -174,9 +347,8 @@ def _assert_clean_stop(err: str, record: dict, out: Path, workers: list) -> None
     assert found and int(found[1]) == len(made) and int(found[1]) + int(found[2]) == 40, err
     assert 1 <= len(made) < 40  # it stopped mid-batch, and what it finished is recorded
     for name in made:
-        for path, digest in record[name]["outputs"].items():
-            assert hashlib.sha256((out / path).read_bytes()).hexdigest() == digest
-    assert sorted(p.name for p in out.iterdir()) == sorted(["batch.json", *(f"{name}.glb" for name in made)])
+        assert_recorded_files(out, record[name])
+    assert sorted(p.name for p in out.iterdir()) == sorted(["batch.jsonl", *(f"{name}.glb" for name in made)])
     assert not list(out.rglob("*.part"))  # no temporary file left
     # every child ends with the batch: the workers before it exits, multiprocessing's resource tracker
     # as soon as it reads that the batch has gone (a moment later, hence the wait)
@@ -209,12 +381,12 @@ def test_a_batch_that_fails_unexpectedly_leaves_no_worker_behind(tmp_path, monke
     import psutil
     import pytest
 
-    from gazeexport.jobs import batch
+    from gazeexport.jobs import batch, batch_record
 
-    def broken(records):
+    def broken(self, row, record):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(batch, "_summary_bytes", broken)  # the first record cannot be written
+    monkeypatch.setattr(batch_record.RecordFile, "append", broken)  # the first row's line cannot be written
     rows = "".join(f"clip{k},HMLHL,10m,{k},glb,\n" for k in range(20))
     manifest = write(tmp_path, "name,ocean,duration,seed,format,loop\n" + rows)
     before = {child.pid for child in psutil.Process().children(recursive=True)}

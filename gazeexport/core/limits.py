@@ -18,6 +18,10 @@ MAX_JSON_BYTES = 256 * 2**20
 """A JSON document (glTF JSON, checkpoint metadata)."""
 MAX_JSON_DEPTH = 64
 """Nesting of objects and arrays in a JSON document; glTF itself needs 6, extras rarely more than 10."""
+MAX_BATCH_RECORD_BYTES = 256 * 2**20
+"""A batch record (OUTDIR/batch.jsonl, or an earlier version's batch.json): a row of three files takes
+about 600 bytes, so 400 000 rows, 40 times the 10 000-clip batch the README projects; a larger batch is
+split across output folders. Reading keeps only the manifest's rows, so this bounds the time to read it."""
 MIN_FOCUS_M, MAX_FOCUS_M = 0.05, 1000.0
 """Convergence distance (m): nearer than 5 cm the eyes would cross, beyond 1 km they are parallel."""
 MAX_SEED = 2**63 - 1

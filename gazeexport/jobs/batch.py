@@ -15,10 +15,11 @@ Manifest: a CSV with a header; one row per clip. Columns (only ``name`` and ``oc
 Each row writes what ``gazeexport sample --ocean O --duration D --seed S --rig R --format F
 [--loop] -o OUTDIR/NAME`` writes, byte for byte. A bad row (line number and reason) is skipped
 and the others go on; two rows that would write one file are refused before anything runs.
-``OUTDIR/batch.json`` records each row (arguments, the files written with their SHA-256,
-seconds and its worker's peak memory so far, or the error) and is rewritten after every row, so an
-interrupted batch resumes with the same command: a row whose record has the same arguments and
-whose files are all there with those hashes is not redone.
+``OUTDIR/batch.jsonl`` records each row (arguments, the files written with their SHA-256, size and
+mtime_ns, seconds and its worker's peak memory so far, or the error), one line appended and flushed to
+the disk as the row ends (``gazeexport.jobs.batch_record``), so an interrupted batch, however it ended,
+resumes with the same command: a row whose record has the same arguments and whose files are all there,
+unchanged (the same size and mtime_ns, or else the same SHA-256), is not redone.
 """
 
 from __future__ import annotations
@@ -26,9 +27,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import functools
-import hashlib
 import io
-import json
 import os
 import re
 import resource
@@ -38,18 +37,17 @@ from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from gazeexport.core.atomic import write_files
 from gazeexport.core.errors import InputError, missing_extra
 from gazeexport.core.files import read_regular, shown
 from gazeexport.core.parsing import parse_duration, parse_seed
 from gazeexport.jobs import CharacterChoice, Motion, Outputs, planned_paths, sample
+from gazeexport.jobs.batch_record import RecordFile, file_entry, previous, still_done
 from gazeexport.jobs.batch_workers import ClusterRun, LocalRun, Stopped, remove_partials, signals
 
 COLUMNS = ("name", "ocean", "duration", "seed", "rig", "format", "loop")
 TIMESTAMP_SLACK_S = 2.0  # file systems round modification times (FAT: to 2 s); a file written this run is newer
 MAX_MANIFEST_BYTES = 16 * 2**20
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,199}")
-SUMMARY = "batch.json"
 
 
 @dataclass(frozen=True)
@@ -66,7 +64,7 @@ class Row:
     loop: bool
 
     def arguments(self) -> dict:
-        """What the row asks for, as recorded in batch.json (the line is not part of it)."""
+        """What the row asks for, as recorded in batch.jsonl (the line is not part of it)."""
         return {key: value for key, value in asdict(self).items() if key != "line"}
 
 
@@ -119,7 +117,7 @@ def _row(number: int, values: dict[str, str], folder: Path) -> Row:
 
 def plan(rows: list[Row], outdir: Path) -> tuple[list[Row], dict[int, str]]:
     """The rows that can run and {line: reason} for those whose outputs are unknown formats;
-    InputError when two rows share a name (batch.json keys rows by name) or would write one file
+    InputError when two rows share a name (batch.jsonl keys rows by name) or would write one file
     (before anything runs)."""
     good, bad, owner, names = [], {}, {}, {}
     for row in rows:
@@ -148,7 +146,7 @@ def _outputs(row: Row, outdir: Path) -> Outputs:
 
 
 def run_row(row: Row, outdir: str) -> dict:
-    """Make one row's clip (in a worker): its record for batch.json."""
+    """Make one row's clip (in a worker): its record for batch.jsonl."""
     start = time.perf_counter()
     try:
         character, outputs = CharacterChoice(row.rig), _outputs(row, Path(outdir))
@@ -160,7 +158,7 @@ def run_row(row: Row, outdir: str) -> dict:
     return {
         "line": row.line,
         "arguments": row.arguments(),
-        "outputs": {str(path.resolve().relative_to(Path(outdir).resolve())): _sha256(path) for path in written},
+        "outputs": {str(path.resolve().relative_to(Path(outdir).resolve())): file_entry(path) for path in written},
         "seconds": round(time.perf_counter() - start, 3),
         "worker_peak_rss_mib": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),  # Linux: KiB
     }
@@ -170,48 +168,51 @@ def _quiet(line: str) -> None:
     """A worker's log: the batch reports rows, not each file."""
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
-def done(record: dict | None, row: Row, outdir: Path) -> bool:
-    """Whether a recorded row has the same arguments and all its files, unchanged."""
-    if not record or "outputs" not in record or record["arguments"] != row.arguments():
-        return False
-    return all(
-        (outdir / name).is_file() and _sha256(outdir / name) == digest for name, digest in record["outputs"].items()
-    )
-
-
 def run_batch(
     manifest: Path, outdir: Path, jobs: int | None, cluster: str | None, log: Callable[[str], None]
 ) -> tuple[dict, int]:
-    """Run every row not already done; (the summary written to OUTDIR/batch.json, failed rows)."""
+    """Run every row not already done; (every row's record, as OUTDIR/batch.jsonl holds it at the end, by
+    row; failed rows). InputError for an unusable manifest or record, before any row runs."""
     rows, bad = read_manifest(manifest)
     rows, unplanned = plan(rows, outdir)
     bad |= unplanned
     outdir.mkdir(parents=True, exist_ok=True)
-    summary_path = outdir / SUMMARY
-    previous = _previous(summary_path)
+    recorded = previous(outdir, {row.name for row in rows}, log)
     records = {f"line {line}": {"line": line, "error": reason} for line, reason in sorted(bad.items())}
     for line, reason in bad.items():
         log(f"manifest line {line}: {reason}; skipped")
     todo = []
     for row in rows:
-        if done(previous.get(row.name), row, outdir):
-            records[row.name] = previous[row.name]
+        if carried := still_done(recorded.get(row.name), row.arguments(), outdir):
+            records[row.name] = carried
         else:
             todo.append(row)
+    del recorded
     log(f"{len(rows)} rows: {len(rows) - len(todo)} already done, {len(todo)} to make, {len(bad)} bad")
+    records = dict(sorted(records.items(), key=lambda item: item[1]["line"]))
+    with RecordFile(outdir, records) as record_file:
+        return _run(todo, records, record_file, outdir, jobs, cluster, log)
+
+
+def _run(
+    todo: list[Row],
+    records: dict,
+    record_file: RecordFile,
+    outdir: Path,
+    jobs: int | None,
+    cluster: str | None,
+    log: Callable[[str], None],
+) -> tuple[dict, int]:
+    """Make the rows ``todo``, appending each one's record to ``record_file`` (and ``records``) as it ends."""
     started = time.time() - TIMESTAMP_SLACK_S
     make = functools.partial(run_row, outdir=str(outdir.resolve()))  # a cluster's workers have their own cwd
     run = ClusterRun(todo, make, _connect(cluster)) if cluster else LocalRun(todo, make, _workers(jobs, todo))
 
     def record(row: Row, result: dict) -> None:
-        records[row.name] = result
+        records[row.name] = result  # before the line: a stop in between keeps the files, and resume redoes the row
         if "error" in result:
             log(f"manifest line {row.line} ({row.name}): {result['error']}")
-        write_files({summary_path: _summary_bytes(records)}, force=True)
+        record_file.append(row.name, result)
 
     try:
         with signals():
@@ -223,13 +224,11 @@ def run_batch(
                 record(row, result)
             remove_partials(outdir)
             remove_unrecorded(todo, records, outdir, started)
-            write_files({summary_path: _summary_bytes(records)}, force=True)
         made = sum(row.name in records and "outputs" in records[row.name] for row in todo)
         raise BatchStopped(stopped.status, made, len(todo) - made) from None
     except BaseException:  # anything else that ends the batch ends its workers too
         run.stop()
         raise
-    write_files({summary_path: _summary_bytes(records)}, force=True)
     failed = sum("error" in record for record in records.values())
     return records, failed
 
@@ -258,20 +257,6 @@ class BatchStopped(Exception):
 
 def _workers(jobs: int | None, rows: list) -> int:
     return min(jobs or os.cpu_count() or 1, max(1, len(rows)))
-
-
-def _previous(path: Path) -> dict:
-    if not path.is_file():
-        return {}
-    try:
-        return {key: value for key, value in json.loads(path.read_text()).items() if isinstance(value, dict)}
-    except (ValueError, OSError):
-        return {}  # an unreadable summary: every row is made again
-
-
-def _summary_bytes(records: dict) -> bytes:
-    ordered = dict(sorted(records.items(), key=lambda item: item[1]["line"]))
-    return (json.dumps(ordered, indent=1) + "\n").encode()
 
 
 def _connect(address: str):
