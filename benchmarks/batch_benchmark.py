@@ -4,7 +4,7 @@ Usage: python benchmarks/batch_benchmark.py [--clips 12] [--duration 60s]
 In one run, the same clips (HMLHL, seeds 0..N-1, .glb + .usda + .csv each) made four ways: a
 shell loop of `gazeexport sample` (one process a clip), `gazeexport batch --jobs 1`, `--jobs 2`,
 and `--cluster` on a local Dask cluster of 2 worker processes (when distributed is installed).
-Prints clips per minute, the largest peak memory of a worker from batch.json, whether every way
+Prints clips per minute, the largest peak memory of a worker from batch.jsonl, whether every way
 wrote the same bytes, and the projection for 10 000 clips at the best rate.
 """
 
@@ -33,7 +33,13 @@ def timed(command: list[str]) -> float:
 
 
 def files(folder: Path) -> dict[str, bytes]:
-    return {path.name: path.read_bytes() for path in folder.iterdir() if path.name != "batch.json"}
+    return {path.name: path.read_bytes() for path in folder.iterdir() if path.name != "batch.jsonl"}
+
+
+def peak_mib(folder: Path) -> float:
+    """The largest worker_peak_rss_mib in the batch's record (one JSON object a line)."""
+    lines = (folder / "batch.jsonl").read_text().splitlines()
+    return max(json.loads(line).get("worker_peak_rss_mib", 0.0) for line in lines)
 
 
 def main() -> None:
@@ -74,7 +80,7 @@ def main() -> None:
         out = scratch / f"jobs{jobs}"
         ways[f"batch --jobs {jobs}"] = timed([*CLI, "batch", str(crowd), "-o", str(out), "--jobs", str(jobs)])
         outputs[f"batch --jobs {jobs}"] = files(out)
-        peaks[jobs] = max(r["worker_peak_rss_mib"] for r in json.loads((out / "batch.json").read_text()).values())
+        peaks[jobs] = peak_mib(out)
     try:
         from distributed import LocalCluster
     except ImportError:
