@@ -1,5 +1,7 @@
 """The command line: outputs, and bad input as one line on stderr, exit status 2, no files left."""
 
+import os
+import stat
 import subprocess
 import sys
 from pathlib import Path
@@ -128,3 +130,72 @@ def test_console_script_and_module_entry_points(tmp_path, track_csv):
         assert result.returncode == 2 and result.stderr.startswith("gazeexport: error: unknown output extension")
     result = subprocess.run([sys.executable, "-m", "gazeexport", "rigs"], capture_output=True, text=True)
     assert result.returncode == 0 and "eyeBlinkLeft" in result.stdout
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["export", "{track}", "-o", "{target}", "--force"],
+        ["sample", "--ocean", "HMLHL", "--duration", "1s", "-o", "{target}", "--force"],
+        ["plot", "{track}", "-o", "{target}", "--force"],
+    ],
+    ids=["export", "sample", "plot"],
+)
+@pytest.mark.parametrize("special", ["fifo", "symlink to a fifo", "symlink to /dev/null", "folder"])
+def test_force_never_replaces_a_special_file_or_a_folder(tmp_path, track_csv, capsys, command, special):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    target = tmp_path / ("out.png" if command[0] == "plot" else "out.glb")
+    if special == "fifo":
+        os.mkfifo(target)
+    elif special == "folder":
+        target.mkdir()
+    else:
+        target.symlink_to(fifo if special == "symlink to a fifo" else "/dev/null")
+    status, _, err = run(capsys, *[a.format(track=track_csv, target=target) for a in command])
+    expected = "is a folder" if special == "folder" else "an output replaces only regular files, even with --force"
+    assert status == 2 and expected in err and err.count("\n") == 1
+    assert stat.S_ISFIFO(fifo.stat().st_mode) and stat.S_ISCHR(os.stat("/dev/null").st_mode)
+    assert target.is_dir() if special == "folder" else not stat.S_ISREG(target.stat().st_mode)
+    assert files_in(tmp_path) == {"track.csv", "pipe", target.name}
+
+
+def test_force_replaces_a_regular_file_that_is_no_input_and_a_symlink_itself(tmp_path, track_csv, capsys):
+    out, kept = tmp_path / "gaze.glb", tmp_path / "kept.glb"
+    out.write_bytes(b"old")
+    kept.write_bytes(b"kept")
+    (tmp_path / "link.glb").symlink_to(kept)
+    assert run(capsys, "export", str(track_csv), "-o", str(out))[0] == 2  # refused without --force, as before
+    assert run(capsys, "export", str(track_csv), "-o", str(out), "--force")[0] == 0
+    assert out.read_bytes()[:4] == glb.MAGIC
+    assert run(capsys, "export", str(track_csv), "-o", str(tmp_path / "link.glb"), "--force")[0] == 0
+    assert not (tmp_path / "link.glb").is_symlink() and kept.read_bytes() == b"kept"  # the link replaced, not its file
+
+
+def test_a_symlink_swapped_in_before_the_rename_is_replaced_not_written_through(tmp_path, monkeypatch):
+    import gazeexport.core.atomic as atomic
+
+    fifo, target = tmp_path / "pipe", tmp_path / "out.glb"
+    os.mkfifo(fifo)
+    replace = os.replace
+
+    def swapped_then_replaced(source, destination):
+        Path(destination).symlink_to(fifo)  # after check_writable, before the rename
+        replace(source, destination)
+
+    monkeypatch.setattr(atomic.os, "replace", swapped_then_replaced)
+    assert atomic.write_files({target: b"data"}) == [target]
+    assert not target.is_symlink() and target.read_bytes() == b"data" and stat.S_ISFIFO(fifo.stat().st_mode)
+
+
+def test_an_interrupted_write_leaves_no_temporary_file(tmp_path, monkeypatch):
+    import gazeexport.core.atomic as atomic
+
+    def interrupted(source, destination):
+        assert Path(source).parent == Path(destination).parent  # the temporary lies beside its target
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(atomic.os, "replace", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        atomic.write_files({tmp_path / "a.glb": b"a", tmp_path / "b.glb": b"b"})
+    assert files_in(tmp_path) == set()

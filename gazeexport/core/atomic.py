@@ -1,13 +1,15 @@
 """Write a set of output files (or one output folder) all-or-nothing: temporary names first, then renames.
 
-A failure while writing leaves no partial file behind, and an existing file is only
-replaced when the caller allows it (the CLI's ``--force``).
+A failure while writing leaves no partial file behind. An existing file is only replaced when
+the caller allows it (the CLI's ``--force``), and never when it is one of the command's inputs,
+a folder, or a special file (FIFO, device, socket; or a symlink to one).
 """
 
 from __future__ import annotations
 
 import os
 import shutil
+import stat
 import tempfile
 from pathlib import Path
 
@@ -15,23 +17,76 @@ from .errors import InputError
 from .files import shown
 from .limits import MAX_NAME_BYTES
 
+_SPECIAL = {
+    stat.S_IFIFO: "a FIFO",
+    stat.S_IFCHR: "a character device",
+    stat.S_IFBLK: "a block device",
+    stat.S_IFSOCK: "a socket",
+}
 
-def check_writable(paths: list[Path], force: bool, base: Path | None = None) -> None:
-    """Raise InputError if any output exists (without ``force``; a dangling symlink exists too), its
-    name is too long, or its folder is unusable.
+
+def check_writable(paths: list[Path], force: bool, base: Path | None = None, inputs: tuple[Path, ...] = ()) -> None:
+    """Raise InputError unless every output in ``paths`` may be written.
+
+    Refused, with or without ``force``: an output that is one of ``inputs`` (the files the command
+    reads), compared by real path and by device and inode, so a symlink or hard link to an input
+    counts; an existing folder; a special file (FIFO, device, socket) or a symlink to one; a name
+    too long; a folder that is missing or not writable. Refused without ``force``: any other
+    existing output, a dangling symlink too. ``force`` replaces a regular file, or a symlink
+    itself (the rename replaces the link and never writes through it).
 
     With ``base``, outputs may sit in folders below it that do not exist yet (write_files makes them).
     """
+    read = _identities(inputs)
     for path in paths:
         _check_name(path)
-        if os.path.lexists(path) and not force:
-            raise InputError(f"{shown(path)} exists; pass --force to replace it")
-        if path.is_dir():
-            raise InputError(f"{shown(path)} is a folder, not a file")
+        _check_existing(path, force, read)
         if base is not None and not path.parent.exists() and path.parent.resolve().is_relative_to(Path(base).resolve()):
             _check_parent(Path(base) / path.name)
         else:
             _check_parent(path)
+
+
+def _identities(files: tuple[Path, ...]) -> dict[str | tuple[int, int], Path]:
+    """Each file by its real path and, when it exists, by its (st_dev, st_ino); the first name given for each."""
+    known: dict[str | tuple[int, int], Path] = {}
+    for file in files:
+        known.setdefault(os.path.realpath(file), file)
+        try:
+            info = os.stat(file)
+        except OSError:
+            continue
+        known.setdefault((info.st_dev, info.st_ino), file)
+    return known
+
+
+def _check_existing(path: Path, force: bool, inputs: dict[str | tuple[int, int], Path]) -> None:
+    """Raise InputError if what is at ``path`` now may not be replaced (check_writable's rules)."""
+    try:
+        link = os.lstat(path)
+    except OSError:
+        return  # nothing there (or an unusable folder, which _check_parent reports)
+    try:
+        info = os.stat(path)
+    except OSError:
+        info = None  # a dangling symlink or a loop of them: only the link would be replaced
+    source = inputs.get(os.path.realpath(path))
+    if source is None and info is not None:
+        source = inputs.get((info.st_dev, info.st_ino))
+    if source is not None:
+        what = "is" if str(source) == str(path) else f"is the same file as {shown(source)},"
+        raise InputError(
+            f"{shown(path)} {what} an input of this command; choose another output (--force never replaces an input)"
+        )
+    if info is not None and stat.S_ISDIR(info.st_mode):
+        raise InputError(f"{shown(path)} is a folder, not a file")
+    if info is not None and not stat.S_ISREG(info.st_mode):
+        kind = _SPECIAL.get(stat.S_IFMT(info.st_mode), "not a regular file")
+        if stat.S_ISLNK(link.st_mode):
+            kind = f"a symlink to {shown(os.path.realpath(path))}, {kind}"
+        raise InputError(f"{shown(path)} is {kind}; an output replaces only regular files, even with --force")
+    if not force:
+        raise InputError(f"{shown(path)} exists; pass --force to replace it")
 
 
 def check_folder_writable(path: Path, force: bool) -> None:
@@ -64,17 +119,25 @@ def _umask() -> int:
 
 
 def write_files(
-    contents: dict[Path, bytes], force: bool = False, base: Path | None = None, durable: bool = False
+    contents: dict[Path, bytes],
+    force: bool = False,
+    base: Path | None = None,
+    inputs: tuple[Path, ...] = (),
+    durable: bool = False,
 ) -> list[Path]:
     """Write every ``path -> bytes`` pair, or none of them; returns the paths written.
 
+    check_writable(paths, force, base, inputs) first. Each file is written to a temporary
+    ``.NAME.*.part`` in its own folder, then renamed over its name: a symlink there (one swapped
+    in after the check included) is replaced itself, its target never written. Any failure or
+    interruption before the renames removes the temporaries; an OSError becomes an InputError.
     ``base``: missing folders below it are made (a .gltf copy's ``textures/`` folder).
     ``durable``: each file's bytes reach the disk (fsync) before it is renamed into place, and each
     folder's new names after, so a power cut leaves the old file or the new one, never an empty one.
     """
     paths = list(contents)
     mode = 0o666 & ~_umask()
-    check_writable(paths, force, base)
+    check_writable(paths, force, base, inputs)
     temporaries: list[tuple[Path, Path]] = []
     path = paths[0]
     try:
@@ -93,10 +156,12 @@ def write_files(
         if durable:
             for folder in {path.parent for path in paths}:
                 fsync_folder(folder)
-    except OSError as error:
+    except BaseException as error:
         for temporary, _ in temporaries:
             temporary.unlink(missing_ok=True)
-        raise InputError(f"cannot write {shown(path)}: {error.strerror}") from error
+        if isinstance(error, OSError):
+            raise InputError(f"cannot write {shown(path)}: {error.strerror}") from error
+        raise
     return paths
 
 
