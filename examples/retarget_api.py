@@ -16,5 +16,5 @@ track_csv, character, output, *maps = sys.argv[1:]
 avatar = load_avatar(Path(character), profile="auto", maps=parse_maps(maps))
 print("\n".join(avatar.character.report))  # what was found and mapped, and what could not be animated
 files = avatar_files(avatar, read_track_csv(Path(track_csv)), Path(output), fps=60.0, focus_m=1.5)
-for path in write_files(files, base=Path(output).parent):
+for path in write_files(files, base=Path(output).parent, inputs=(Path(track_csv), *avatar.input_files())):
     print(f"wrote {path}")

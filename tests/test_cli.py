@@ -10,7 +10,7 @@ import pytest
 
 from gazeexport.cli import main
 from gazeexport.formats import glb
-from helpers.tracks import write_track_csv
+from helpers.tracks import write_synthetic, write_track_csv
 
 
 @pytest.fixture
@@ -160,6 +160,42 @@ def test_force_never_replaces_a_special_file_or_a_folder(tmp_path, track_csv, ca
     assert files_in(tmp_path) == {"track.csv", "pipe", target.name}
 
 
+@pytest.mark.parametrize(
+    "args, victim",
+    [
+        (["export", "{track}", "-o", "{track}", "--force"], "track.csv"),
+        (["export", "{track}", "-o", "{tmp}/track.glb", "--format", "glb,csv", "--force"], "track.csv"),
+        (["export", "{track}", "-o", "{tmp}/hard.csv", "--force"], "track.csv"),
+        (["export", "{track}", "-o", "{tmp}/link.csv", "--force"], "track.csv"),
+        (["plot", "{tmp}/trace.png", "-o", "{tmp}/trace.png", "--force"], "trace.png"),
+        (["plot", "{tmp}/trace.png", "-o", "{tmp}/hard.png", "--force"], "trace.png"),
+        (["plot", "{tmp}/clip.gltf", "-o", "{tmp}/clip.png", "--force"], "clip.png"),
+    ],
+    ids=[
+        "export onto its track",
+        "export --format beside",
+        "export hard link",
+        "export symlink",
+        "plot onto its input",
+        "plot hard link",
+        "plot onto a .gltf's buffer",
+    ],
+)
+def test_force_never_replaces_an_input_of_the_command(tmp_path, track_csv, capsys, args, victim):
+    (tmp_path / "trace.png").write_bytes(track_csv.read_bytes())  # a track CSV by another name
+    os.link(track_csv, tmp_path / "hard.csv")
+    os.link(tmp_path / "trace.png", tmp_path / "hard.png")
+    (tmp_path / "link.csv").symlink_to(track_csv)
+    clip = tmp_path / "clip.gltf"
+    write_synthetic(tmp_path, "clip", formats=("gltf",))
+    clip.write_text(clip.read_text().replace('"clip.bin"', '"clip.png"'))
+    (tmp_path / "clip.bin").rename(tmp_path / "clip.png")
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    status, _, err = run(capsys, *[a.format(track=track_csv, tmp=tmp_path) for a in args])
+    assert status == 2 and "an input of this command" in err and victim in err and err.count("\n") == 1
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
 def test_force_replaces_a_regular_file_that_is_no_input_and_a_symlink_itself(tmp_path, track_csv, capsys):
     out, kept = tmp_path / "gaze.glb", tmp_path / "kept.glb"
     out.write_bytes(b"old")
@@ -170,6 +206,44 @@ def test_force_replaces_a_regular_file_that_is_no_input_and_a_symlink_itself(tmp
     assert out.read_bytes()[:4] == glb.MAGIC
     assert run(capsys, "export", str(track_csv), "-o", str(tmp_path / "link.glb"), "--force")[0] == 0
     assert not (tmp_path / "link.glb").is_symlink() and kept.read_bytes() == b"kept"  # the link replaced, not its file
+
+
+@pytest.fixture
+def characters(tmp_path) -> Path:
+    """tmp_path/char: the reference head as char.gltf (with char.bin) and char.usdc, and top.usda sublayering it."""
+    from pxr import Usd
+
+    folder = tmp_path / "char"
+    folder.mkdir()
+    write_synthetic(folder, "char", formats=("gltf", "usdc"))
+    stage = Usd.Stage.CreateNew(str(folder / "top.usda"))
+    stage.GetRootLayer().subLayerPaths.append("char.usdc")
+    stage.GetRootLayer().Save()
+    return folder
+
+
+@pytest.mark.parametrize(
+    "command",
+    [["export", "{track}"], ["sample", "--ocean", "HMLHL", "--duration", "1s"]],
+    ids=["export", "sample"],
+)
+@pytest.mark.parametrize(
+    "rig, output, victim",
+    [
+        ("char.gltf", "char.gltf", "char.gltf"),
+        ("char.gltf", "char.bin", "char.bin"),
+        ("char.gltf", "copy.gltf", "char.bin"),  # copy.bin, the .gltf's buffer, is a hard link of char.bin
+        ("top.usda", "char.usdc", "char.usdc"),  # the sublayer holding the Skeleton
+        ("top.usda", "top.usda", "top.usda"),
+    ],
+)
+def test_force_never_replaces_a_file_of_the_character(characters, track_csv, capsys, command, rig, output, victim):
+    os.link(characters / "char.bin", characters / "copy.bin")
+    before = {p.name: p.read_bytes() for p in characters.iterdir()}
+    args = [*command, "--rig", str(characters / rig), "-o", str(characters / output), "--force"]
+    status, _, err = run(capsys, *[a.format(track=track_csv) for a in args])
+    assert status == 2 and "an input of this command" in err and victim in err and err.count("\n") == 1
+    assert {p.name: p.read_bytes() for p in characters.iterdir()} == before
 
 
 def test_a_symlink_swapped_in_before_the_rename_is_replaced_not_written_through(tmp_path, monkeypatch):

@@ -159,3 +159,38 @@ def test_usd_stage_with_two_characters_asks_which(tmp_path, capsys):
             for name in ("Alice", "Bob")
         }
         assert sources == {"Alice": ["/Alice/Gaze"], "Bob": ["/Bob/Gaze2"]}
+
+
+def test_a_usd_characters_files_are_its_layers_and_what_its_asset_paths_name(tmp_path, capfd):
+    import os
+
+    from pxr import Sdf, Usd
+
+    from gazeexport.retarget.avatar import load_avatar
+
+    write_synthetic(tmp_path, "char", formats=("usdc", "usdz"))
+    for name in ("ref.usda", "pay.usda"):
+        part = Usd.Stage.CreateNew(str(tmp_path / name))
+        part.SetDefaultPrim(part.DefinePrim("/Part"))
+        part.GetRootLayer().Save()
+    (tmp_path / "skin.png").write_bytes(b"png")
+    stage = Usd.Stage.CreateNew(str(tmp_path / "top.usda"))
+    stage.GetRootLayer().subLayerPaths.append("char.usdc")
+    prim = stage.DefinePrim("/Props")
+    prim.GetReferences().AddReference("./ref.usda")
+    prim.GetPayloads().AddPayload("./pay.usda")
+    prim.CreateAttribute("texture", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath("./skin.png"))
+    prim.CreateAttribute("lost", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath("./missing.png"))
+    stage.GetRootLayer().Save()
+    capfd.readouterr()
+    files = {os.path.realpath(p) for p in load_avatar(tmp_path / "top.usda").input_files()}
+    names = ("top.usda", "char.usdc", "ref.usda", "pay.usda", "skin.png")
+    assert files == {os.path.realpath(tmp_path / name) for name in names}  # missing.png resolves to nothing
+    assert {p.name for p in load_avatar(tmp_path / "char.usdz").input_files()} == {"char.usdz"}  # a package is one
+    assert capfd.readouterr().err == ""  # listing them warns of nothing
+    track, referenced = write_track_csv(tmp_path), (tmp_path / "ref.usda").read_bytes()
+    assert (
+        main(["export", str(track), "--rig", str(tmp_path / "top.usda"), "-o", str(tmp_path / "ref.usda"), "--force"])
+        == 2
+    )
+    assert "an input of this command" in capfd.readouterr().err and (tmp_path / "ref.usda").read_bytes() == referenced

@@ -68,6 +68,12 @@ def participant_folder(root: Path, participant: int) -> Path:
     return folder
 
 
+def participant_files(root: Path, participant: int) -> tuple[Path, ...]:
+    """The files read_participant reads for one participant; InputError as participant_folder."""
+    folder = participant_folder(root, participant)
+    return tuple(folder / name for name in FILES)
+
+
 def _load_numbers(path: Path, columns: int) -> np.ndarray:
     try:
         values = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)

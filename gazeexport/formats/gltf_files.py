@@ -72,6 +72,20 @@ def linked_file(path: Path, uri, what: str) -> bytes:
     return read_regular(local, f"{shown(path)}: {what} file", MAX_ASSET_FILE_BYTES)
 
 
+def linked_paths(path: Path, document: dict) -> tuple[Path, ...]:
+    """The files beside ``path`` that its document's buffers and images name (not data: URIs), by
+    uris.local_path's rules (InputError for a URI they refuse)."""
+    found = []
+    for key in ("buffers", "images"):
+        items = document.get(key, [])
+        for index, item in enumerate(items if isinstance(items, list) else []):
+            uri = item.get("uri") if isinstance(item, dict) else None
+            local = uris.local_path(path, uri, f"{key[:-1]} {index}") if uri is not None else None
+            if local is not None:
+                found.append(local)
+    return tuple(found)
+
+
 def read_gltf(path: Path) -> tuple[dict, bytes | None]:
     """(document, BIN chunk or None) of a .glb (told by its magic) or .gltf file."""
     data = read_regular(path, "glTF file", MAX_ASSET_FILE_BYTES)

@@ -1,4 +1,5 @@
-"""USD primitives: time samples written straight into a layer, usdz packaging, and OpenUSD's errors as one line."""
+"""USD primitives: time samples written straight into a layer, usdz packaging, the files a stage
+reads, and OpenUSD's errors as one line."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
-from pxr import Sdf, Tf
+from pxr import Ar, Sdf, Tf, Usd
 
 from gazeexport.core.errors import InputError
 
@@ -49,6 +50,34 @@ def _without_timestamps(data: bytes) -> bytes:
         name, extra, comment = struct.unpack_from("<HHH", data, offset + 28)
         offset += 46 + name + extra + comment
     return bytes(patched)
+
+
+def stage_files(stage: Usd.Stage) -> tuple[Path, ...]:
+    """Every file the composed ``stage`` reads or names: the layers it uses (root, sublayers,
+    references, payloads) and the files their asset paths resolve to (textures and the like); a
+    layer or asset inside a .usdz as the package file. Asset paths that resolve to nothing are
+    left out. InputError when OpenUSD cannot read a layer again."""
+    from pxr import UsdUtils
+
+    resolver, files = Ar.GetResolver(), []
+    for layer in stage.GetUsedLayers():
+        if layer.anonymous:
+            continue
+        files.append(_outer(layer.realPath))
+        if Ar.IsPackageRelativePath(layer.realPath):
+            continue  # what it names lies in the same package
+        try:
+            for group in UsdUtils.ExtractExternalReferences(layer.realPath):
+                resolved = [str(resolver.Resolve(layer.ComputeAbsolutePath(asset))) for asset in group]
+                files += [_outer(path) for path in resolved if path]
+        except Tf.ErrorException as error:
+            raise InputError(f"{layer.realPath}: OpenUSD cannot read it ({tf_reason(error)})") from None
+    return tuple(dict.fromkeys(files))
+
+
+def _outer(path: str) -> Path:
+    """The file on disk of a path that may point inside a package (``a.usdz[b.usdc]``)."""
+    return Path(Ar.SplitPackageRelativePathOuter(path)[0] if Ar.IsPackageRelativePath(path) else path)
 
 
 def tf_reason(error: Tf.ErrorException) -> str:

@@ -1,9 +1,10 @@
 """The work behind ``gazeexport export`` and ``sample``: options in (as dataclasses), files out.
 
 Each job checks everything it can before any long work (the code, the rig or character, the
-output paths and whether they may be written), then makes the track, animates it and
-writes every output atomically. ``log`` receives the lines a user should see (the
-character's mapping, what is sampled, each file written). Libraries load when a job needs
+output paths and whether they may be written: gazeexport.core.atomic.check_writable, given the
+files the job reads, so that no output replaces the track, the character or a file it names),
+then makes the track, animates it and writes every output atomically. ``log`` receives the
+lines a user should see (the character's mapping, what is sampled, each file written). Libraries load when a job needs
 them: pygltflib and OpenUSD for the formats written, the models for sampling, the
 retargeting stack for a character file.
 """
@@ -117,8 +118,9 @@ def export(source: Recording, character: CharacterChoice, outputs: Outputs, moti
         raise InputError(
             f"--anim-only writes USD layers only (.usda, .usdc, .usdz), not .{min(set(paths) - ANIM_ONLY)}"
         )
-    check_writable(list(paths.values()), outputs.force)
-    return _write(rig, paths, _read(source, log), motion, character.flatten, outputs.force, log)
+    inputs = (*_track_files(source), *_character_files(rig, character))
+    check_writable(_written(paths), outputs.force, inputs=inputs)
+    return _write(rig, paths, _read(source, log), motion, character.flatten, outputs.force, inputs, log)
 
 
 def sample(
@@ -145,13 +147,15 @@ def sample(
     paths = _paths(rig, character, outputs, label, SAMPLE_DEFAULTS)
     if plot:
         paths["trace"] = next(iter(paths.values())).with_suffix(".png")
-    check_writable(list(paths.values()), outputs.force)
+    inputs = _character_files(rig, character)
+    check_writable(_written(paths), outputs.force, inputs=inputs)
     sampled = sample_code(code, duration_s, seed, model, loop)
     what = f"{sampled.condition.code} from the {sampled.condition.model} model ({sampled.family}, seed {seed})"
     log(f"sampling {duration_s:g} s of {what}")
     if sampled.unseen_note:
         log(sampled.unseen_note)
-    return _write(rig, paths, sampled.track, _as_rendered(sampled, motion), character.flatten, outputs.force, log)
+    rendered = _as_rendered(sampled, motion)
+    return _write(rig, paths, sampled.track, rendered, character.flatten, outputs.force, inputs, log)
 
 
 def _as_rendered(sampled, motion: Motion) -> Motion:
@@ -232,6 +236,26 @@ def _paths(rig, character: CharacterChoice, outputs: Outputs, label: str, defaul
     return output_paths(output, formats.split(",") if formats else None)
 
 
+def _written(paths: dict[str, Path]) -> list[Path]:
+    """Every file the outputs ``paths`` make: each of them, and the .bin beside a .gltf."""
+    return [*paths.values(), *(path.with_suffix(".bin") for path in paths.values() if suffix(path) == ".gltf")]
+
+
+def _track_files(source: Recording) -> tuple[Path, ...]:
+    """The files the track is read from: the CSV, or the participant's files in the Hoppe folder."""
+    if source.hoppe is None:
+        return (source.csv,)
+    from gazeexport.core.hoppe import participant_files
+
+    return participant_files(source.hoppe, source.participant)
+
+
+def _character_files(rig, character: CharacterChoice) -> tuple[Path, ...]:
+    """A character file and every file it names (gazeexport.retarget.avatar.Avatar.input_files); none for a
+    built-in rig."""
+    return rig.input_files() if character.is_file else ()
+
+
 def _read(source: Recording, log: Log) -> GazeTrack:
     if source.hoppe is None:
         from gazeexport.core.track import read_track_csv
@@ -246,11 +270,18 @@ def _read(source: Recording, log: Log) -> GazeTrack:
 
 
 def _write(
-    rig, paths: dict[str, Path], track: GazeTrack, motion: Motion, flatten: bool, force: bool, log: Log
+    rig,
+    paths: dict[str, Path],
+    track: GazeTrack,
+    motion: Motion,
+    flatten: bool,
+    force: bool,
+    inputs: tuple[Path, ...],
+    log: Log,
 ) -> list[Path]:
-    """Animate the track (unless only the track is asked for) and write every output."""
+    """Animate the track (unless only the track is asked for) and write every output, none over ``inputs``."""
     contents, base = _contents(rig, paths, track, motion, flatten)
-    written = write_files(contents, force, base)
+    written = write_files(contents, force, base, inputs)
     for path in written:
         log(f"wrote {path}")
     if "vrma" in paths:
@@ -385,13 +416,23 @@ def evaluate(data: Path, model: str | None, output: Path, force: bool, log: Log,
 
 def plot(source: Path, output: Path, force: bool, log: Log) -> list[Path]:
     """A trace plot (PNG: x and y, pupil, blinks shaded) of a track CSV or of a .glb/.gltf clip
-    gazeexport wrote (gazeexport.animation.clip); the path written."""
-    check_writable([output], force)
+    gazeexport wrote (gazeexport.animation.clip); the path written, never one of the files it reads."""
+    inputs = _plot_inputs(source)
+    check_writable([output], force, inputs=inputs)
     if suffix(output) != ".png":
         raise InputError(f"a trace plot is a .png, not {shown(output.name)}")
-    written = write_files({output: _trace_png(_read_any(source), source.name)}, force)
+    written = write_files({output: _trace_png(_read_any(source), source.name)}, force, inputs=inputs)
     log(f"wrote {output}")
     return written
+
+
+def _plot_inputs(source: Path) -> tuple[Path, ...]:
+    """The files plot reads: the track CSV, or the glTF clip and the files its URIs name."""
+    if suffix(source) not in GLTF_CONTAINERS:
+        return (source,)
+    from gazeexport.formats.gltf_files import linked_paths, read_gltf
+
+    return (source, *linked_paths(source, read_gltf(source)[0]))
 
 
 def _read_any(source: Path) -> GazeTrack:

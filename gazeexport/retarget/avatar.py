@@ -16,6 +16,7 @@ from gazeexport.core.files import check_regular
 from gazeexport.core.limits import MAX_ASSET_FILE_BYTES
 from gazeexport.core.rates import ANIMATION_FPS
 from gazeexport.core.track import GazeTrack
+from gazeexport.formats.gltf_files import linked_paths
 from gazeexport.formats.suffixes import CHARACTERS, USD, same_container, suffix
 
 from ..animation.animate import bake, check_focus
@@ -54,17 +55,15 @@ class Avatar:
         """``<avatar stem>_<label>`` in the current folder: the avatar's suffix, .usda (a layer) for USD."""
         return Path(f"{self.path.stem}_{label}{'.usda' if self.is_usd else self.path.suffix.lower()}")
 
-    def input_files(self) -> list[Path]:
-        """The files the asset is made of (never to be overwritten by an output)."""
-        files = [self.path.resolve()]
+    def input_files(self) -> tuple[Path, ...]:
+        """The files the character is made of, which no output may replace: the file itself and, for
+        glTF, the buffers and images its URIs name; for USD, every layer the stage composes and every
+        file its asset paths resolve to (gazeexport.formats.usd.stage_files)."""
         if self.is_usd:
-            return files
-        for key in ("buffers", "images"):
-            for item in self.asset.document.get(key, []):
-                uri = item.get("uri")
-                if isinstance(uri, str) and not uri.startswith("data:"):
-                    files.append(gltf_asset.local_file(self.asset, uri, key))
-        return files
+            from gazeexport.formats.usd import stage_files  # OpenUSD only for USD characters
+
+            return (self.path, *stage_files(self.asset.stage))
+        return (self.path, *linked_paths(self.path, self.asset.document))
 
 
 def is_avatar(value: str) -> bool:
@@ -151,7 +150,9 @@ def avatar_files(
     flatten: bool = False,
 ) -> dict[Path, bytes]:
     """The output files: the character with the track's gaze as one animation named after
-    ``output`` (glTF), or the animation layer over it (USD; ``flatten``: composed into one file)."""
+    ``output`` (glTF), or the animation layer over it (USD; ``flatten``: composed into one file).
+    Writing them with ``write_files(..., inputs=avatar.input_files())`` keeps the character's own
+    files from being replaced."""
     if output.suffix.lower() == ".vrm" and not avatar.is_vrm:
         raise InputError(
             f"{output.name}: {avatar.path.name} is no VRM model (no VRM or VRMC_vrm extension), so its copy is not a "
@@ -167,11 +168,5 @@ def avatar_files(
     if avatar.is_usd:
         from . import usd_asset
 
-        files = usd_asset.layer_files(avatar.asset, avatar.scene, avatar.character, curves, output, flatten)
-    else:
-        files = gltf_asset.add_animation(avatar.asset, avatar.scene, curves, output, name=output.stem)
-    inputs = set(avatar.input_files())
-    clash = [p for p in files if p.resolve() in inputs]
-    if clash:
-        raise InputError(f"output {clash[0]} would overwrite a file of the character itself; choose another -o")
-    return files
+        return usd_asset.layer_files(avatar.asset, avatar.scene, avatar.character, curves, output, flatten)
+    return gltf_asset.add_animation(avatar.asset, avatar.scene, curves, output, name=output.stem)
