@@ -201,6 +201,20 @@ def test_report_folder_is_written_all_or_nothing(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["report"]  # no staging or old folder left
 
 
+def test_force_never_replaces_a_report_folder_that_holds_an_input(extras, tmp_path, capsys):
+    from gazeexport.core.atomic import write_folder
+    from gazeexport.core.errors import InputError
+
+    hoppe = make_hoppe(tmp_path / "hoppe", {1: (1, 2, 3, 1, 2)}, samples=300)
+    listing = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    for output in (hoppe, tmp_path):  # the data set, and a folder above it
+        status, _, err = run(capsys, "evaluate", "--data", hoppe, "-o", output, "--windows", "2", "--force")
+        assert status == 2 and "an input of this command" in err and err.count("\n") == 1
+    with pytest.raises(InputError, match="holds"):
+        write_folder(tmp_path, {"a.md": b"one"}, force=True, inputs=(hoppe / "data",))
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == listing
+
+
 def run(capsys, *args: str) -> tuple[int, str, str]:
     status = main([str(a) for a in args])
     captured = capsys.readouterr()

@@ -89,9 +89,17 @@ def _check_existing(path: Path, force: bool, inputs: dict[str | tuple[int, int],
         raise InputError(f"{shown(path)} exists; pass --force to replace it")
 
 
-def check_folder_writable(path: Path, force: bool) -> None:
-    """Raise InputError if output folder ``path`` exists (without ``force``), is a file, or its parent is unusable."""
+def check_folder_writable(path: Path, force: bool, inputs: tuple[Path, ...] = ()) -> None:
+    """Raise InputError if output folder ``path`` exists (without ``force``), is a file, is or holds one of
+    ``inputs`` (by real path: replacing the folder would take the input with it), or its parent is unusable."""
     _check_name(path)
+    folder = Path(os.path.realpath(path))
+    held = [file for file in inputs if os.path.lexists(path) and Path(os.path.realpath(file)).is_relative_to(folder)]
+    if held:
+        raise InputError(
+            f"{shown(path)} holds {shown(held[0])}, an input of this command; choose another output folder (--force "
+            "never replaces an input)"
+        )
     if os.path.lexists(path) and not force:
         raise InputError(f"{shown(path)} exists; pass --force to replace it")
     if os.path.lexists(path) and not path.is_dir():
@@ -180,14 +188,17 @@ def fsync_folder(folder: Path) -> None:
         os.close(handle)
 
 
-def write_folder(path: Path, contents: dict[str, bytes], force: bool = False) -> list[Path]:
+def write_folder(
+    path: Path, contents: dict[str, bytes], force: bool = False, inputs: tuple[Path, ...] = ()
+) -> list[Path]:
     """Create folder ``path`` with the ``file name -> bytes`` files, or leave everything as it was.
 
-    The folder is filled under a temporary name beside it and renamed into place; with
-    ``force`` an existing folder is replaced (moved aside, then removed). Returns the files.
+    check_folder_writable(path, force, inputs) first. The folder is filled under a temporary name
+    beside it and renamed into place; with ``force`` an existing folder is replaced (moved aside,
+    then removed). Returns the files.
     """
     path = Path(path)
-    check_folder_writable(path, force)
+    check_folder_writable(path, force, inputs)
     staging = Path(tempfile.mkdtemp(prefix=f".{path.name[:64]}.", suffix=".part", dir=path.parent))
     old = None
     try:

@@ -389,8 +389,9 @@ def train(
 
 
 def evaluate(data: Path, model: str | None, output: Path, force: bool, log: Log, **config) -> list[Path]:
-    """The evaluation report of a model set (default: the paper's) into the new folder ``output``,
-    with the other shipped sets in its realism section; ``config``: gan.evaluation.EvalConfig fields."""
+    """The evaluation report of a model set (default: the paper's) into the new folder ``output`` (never one
+    that holds the data set or the models), with the other shipped sets in its realism section;
+    ``config``: gan.evaluation.EvalConfig fields."""
     try:
         from gan.evaluation import EvalConfig, load_models
         from gan.evaluation import evaluate as run_evaluation
@@ -399,8 +400,9 @@ def evaluate(data: Path, model: str | None, output: Path, force: bool, log: Log,
         raise missing_extra("evaluation needs torch, tqdm, matplotlib and scikit-learn", "train,eval", error) from None
     from gazeexport.core.atomic import check_folder_writable, write_folder
 
-    check_folder_writable(output, force)
     path = model_path(model, default="paper")
+    inputs = (data, path)
+    check_folder_writable(output, force, inputs)
     models = load_models(path)
     others = {
         f"{name} (shipped)": load_model(folder / "joint")
@@ -408,7 +410,7 @@ def evaluate(data: Path, model: str | None, output: Path, force: bool, log: Log,
         if folder.resolve() != path.resolve()
     }  # the realism section compares them too
     files = run_evaluation(data, models, EvalConfig(**config), log=log, others=others)
-    written = write_folder(output, files, force)
+    written = write_folder(output, files, force, inputs)
     for written_path in written:
         log(f"wrote {written_path}")
     return written
