@@ -23,6 +23,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from test_retarget_gltf_asset import set_value
 
+from gazeexport.animation.animate import bake
 from gazeexport.cli import main
 from gazeexport.core.errors import InputError
 from gazeexport.formats import glb
@@ -74,7 +75,7 @@ def _exercise(folder: Path, data: bytes, kind: str) -> None:
     try:
         try:
             gltf_asset.read_asset_bytes(path, data)
-            avatar_files(load_avatar(path), synthetic_track(1.0), folder / "case_out.glb")
+            avatar_files(load_avatar(path), bake(synthetic_track(1.0)), folder / "case_out.glb")
             OUTCOMES[f"{kind} read and animated"] += 1
         except InputError as error:
             assert "\n" not in str(error) and str(error), repr(error)

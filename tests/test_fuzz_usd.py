@@ -16,6 +16,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from gazeexport.animation.animate import bake
 from gazeexport.cli import main
 from gazeexport.core.track import GazeTrack
 from helpers.fuzz import outcome
@@ -109,7 +110,7 @@ def test_mutated_usd_character_is_refused_in_one_line_or_animated_finitely(head,
     from gazeexport.retarget.avatar import avatar_files, load_avatar
 
     path = _character(head, joints, transforms, root_scale)
-    files = outcome(TALLY, lambda: avatar_files(load_avatar(path), _track(), head / "out.usda", fps=30.0))
+    files = outcome(TALLY, lambda: avatar_files(load_avatar(path), bake(_track(), fps=30.0), head / "out.usda"))
     if files is None:
         return
     for out, data in files.items():

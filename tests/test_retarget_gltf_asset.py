@@ -11,7 +11,7 @@ import json
 import numpy as np
 import pytest
 
-from gazeexport.animation.animate import animate
+from gazeexport.animation.animate import animate, bake
 from gazeexport.cli import main
 from gazeexport.formats import glb
 from gazeexport.formats.accessors import read_accessor
@@ -27,7 +27,7 @@ def test_reference_head_as_a_character_matches_the_built_in_path(tmp_path):
     rig, native = write_synthetic(tmp_path, "ref", formats=("glb",))
     avatar = load_avatar(tmp_path / "ref.glb")
     track = synthetic_track()
-    files = avatar_files(avatar, track, tmp_path / "out.glb")
+    files = avatar_files(avatar, bake(track), tmp_path / "out.glb")
     out = gltf_asset.read_asset_bytes(tmp_path / "out.glb", files[tmp_path / "out.glb"])
     document, original = out.document, avatar.asset.document
     animation = document["animations"][-1]
@@ -61,7 +61,7 @@ def test_meshopt_compressed_views_are_kept_byte_for_byte(reference_glb, tmp_path
     document["extensionsUsed"] = ["EXT_meshopt_compression"]
     (folder / "packed.glb").write_bytes(glb_of(document, blob))
     avatar = load_avatar(folder / "packed.glb")
-    files = avatar_files(avatar, synthetic_track(), folder / "packed_out.glb")
+    files = avatar_files(avatar, bake(synthetic_track()), folder / "packed_out.glb")
     out = gltf_asset.read_asset_bytes(folder / "packed_out.glb", files[folder / "packed_out.glb"])
     assert out.document["bufferViews"][0] == document["bufferViews"][0]
     for view in document["bufferViews"]:
@@ -159,7 +159,7 @@ def test_a_mesh_node_given_as_a_matrix_is_written_as_trs_when_its_weights_are_ke
     eyelids = next(i for i, node in enumerate(document["nodes"]) if node.get("name") == "Eyelids")
     document["nodes"][eyelids]["matrix"] = [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]  # identity, as a matrix
     (folder / "matrix.glb").write_bytes(glb_of(document, blob))
-    files = avatar_files(load_avatar(folder / "matrix.glb"), synthetic_track(), folder / "matrix_out.glb")
+    files = avatar_files(load_avatar(folder / "matrix.glb"), bake(synthetic_track()), folder / "matrix_out.glb")
     out = gltf_asset.read_asset_bytes(folder / "matrix_out.glb", files[folder / "matrix_out.glb"])
     keyed = {
         c["target"]["node"] for c in out.document["animations"][-1]["channels"] if c["target"]["path"] == "weights"

@@ -113,6 +113,23 @@ def test_a_vrm_character_gets_its_vrma_and_the_user_is_told_which_plays_where(av
     assert main(["export", str(track), "--rig", str(avatar_files["vrm1"]), "-o", str(out), "--format", "glb"]) == 2
 
 
+@pytest.mark.parametrize("rig", ["reference", "vrm1"])
+def test_an_export_bakes_the_track_once_for_every_output(rig, avatar_files, tmp_path, monkeypatch, capsys):
+    """The .vrma, the .glb/.usda curves or the character's copy play the same frames, baked once."""
+    from gazeexport.animation import animate
+
+    baked = []
+    monkeypatch.setattr(animate, "bake", lambda *args, **kwargs: baked.append(1) or bake(*args, **kwargs))
+    track = write_track_csv(tmp_path)
+    if rig == "reference":
+        options = ["-o", str(tmp_path / "gaze.glb"), "--format", "glb,usda,vrma,csv"]
+    else:
+        options = ["--rig", str(avatar_files[rig]), "-o", str(tmp_path / "gaze.vrm")]
+    assert main(["export", str(track), *options]) == 0
+    assert len(baked) == 1
+    assert (tmp_path / "gaze.vrma").is_file()
+
+
 def play(avatar, vrma, times, looks) -> dict:
     """The three-vrm probe's report (tests/clients/threevrm_probe.mjs)."""
     require(

@@ -86,8 +86,13 @@ def animate(
     track: GazeTrack, rig: Rig, fps: float = ANIMATION_FPS, focus_m: float = 1.5, smooth: bool = True
 ) -> Curves:
     """Bake the track onto the rig's eye joints and morph targets at ``fps`` frames per second."""
+    return rig_curves(bake(track, fps, smooth), rig, focus_m)
+
+
+def rig_curves(behaviour: Behaviour, rig: Rig, focus_m: float = 1.5) -> Curves:
+    """A baked Behaviour on a built-in rig's eye joints and morph targets, the eyes converging at
+    ``focus_m`` metres; at the behaviour's frame rate."""
     check_focus(focus_m)
-    behaviour = bake(track, fps, smooth)
     centres = {name: rig.joint_position(name) for name in EYE_JOINTS}
     eye_directions = converge(behaviour.directions(), centres, focus_m)
     closure = behaviour.closure
@@ -103,4 +108,6 @@ def animate(
         weights[f"pupilDilate{side}"] = pupil
     rig_targets = set(rig.target_names)
     rotations = {joint: look_rotations(direction) for joint, direction in eye_directions.items()}
-    return Curves(fps, behaviour.times, rotations, {name: w for name, w in weights.items() if name in rig_targets})
+    return Curves(
+        behaviour.fps, behaviour.times, rotations, {name: w for name, w in weights.items() if name in rig_targets}
+    )

@@ -293,31 +293,22 @@ def _contents(
     rig, paths: dict[str, Path], track: GazeTrack, motion: Motion, flatten: bool
 ) -> tuple[dict[Path, bytes], Path | None]:
     """Every output's bytes by path, and the folder below which missing folders may be made."""
-    from gazeexport.animation.animate import animate, bake
+    from gazeexport.animation.animate import bake, rig_curves
     from gazeexport.writers import WRITERS
 
-    contents, base, paths, curves = {}, None, dict(paths), None
+    contents, base, paths, curves, behaviour = {}, None, dict(paths), None, None
     if "trace" in paths:
         trace = paths.pop("trace")
         contents[trace] = _trace_png(track, trace.stem)
+    if not set(paths) <= TRACK_ONLY:
+        behaviour = bake(track, motion.fps, motion.smooth)  # once: every animated output plays the same frames
     if "avatar" in paths:
         from gazeexport.retarget.avatar import avatar_files
 
         base = paths["avatar"].parent  # a .gltf copy may bring its textures/ folder
-        contents.update(
-            avatar_files(
-                rig,
-                track,
-                paths.pop("avatar"),
-                motion.fps,
-                motion.focus_distance,
-                smooth=motion.smooth,
-                flatten=flatten,
-            )
-        )
-    elif not set(paths) <= TRACK_ONLY:
-        curves = animate(track, rig, motion.fps, motion.focus_distance, smooth=motion.smooth)
-    behaviour = bake(track, motion.fps, motion.smooth) if "vrma" in paths else None
+        contents.update(avatar_files(rig, behaviour, paths.pop("avatar"), motion.focus_distance, flatten=flatten))
+    elif not set(paths) <= TRACK_ONLY | {"vrma"}:
+        curves = rig_curves(behaviour, rig, motion.focus_distance)
     for fmt, path in paths.items():
         contents.update(WRITERS[fmt](path, track, curves, rig, motion.anim_only, behaviour=behaviour))
     return contents, base

@@ -14,12 +14,10 @@ from pathlib import Path
 from gazeexport.core.errors import InputError
 from gazeexport.core.files import check_regular
 from gazeexport.core.limits import MAX_ASSET_FILE_BYTES
-from gazeexport.core.rates import ANIMATION_FPS
-from gazeexport.core.track import GazeTrack
 from gazeexport.formats.gltf_files import linked_paths
 from gazeexport.formats.suffixes import CHARACTERS, USD, same_container, suffix
 
-from ..animation.animate import bake, check_focus
+from ..animation.animate import Behaviour, check_focus
 from . import gltf_asset
 from .mapping import Character, character_for
 from .motion import retarget
@@ -141,15 +139,10 @@ def _under(skeleton, chosen: str) -> bool:
 
 
 def avatar_files(
-    avatar: Avatar,
-    track: GazeTrack,
-    output: Path,
-    fps: float = ANIMATION_FPS,
-    focus_m: float = 1.5,
-    smooth: bool = True,
-    flatten: bool = False,
+    avatar: Avatar, behaviour: Behaviour, output: Path, focus_m: float = 1.5, flatten: bool = False
 ) -> dict[Path, bytes]:
-    """The output files: the character with the track's gaze as one animation named after
+    """The output files: the character with the baked behaviour (gazeexport.animation.animate.bake) as one
+    animation named after
     ``output`` (glTF), or the animation layer over it (USD; ``flatten``: composed into one file).
     Writing them with ``write_files(..., inputs=avatar.input_files())`` keeps the character's own
     files from being replaced."""
@@ -164,7 +157,7 @@ def avatar_files(
             f"{output.suffix or '(no extension)'}"
         )
     check_focus(focus_m)
-    curves = retarget(bake(track, fps, smooth), avatar.character, avatar.scene, focus_m)
+    curves = retarget(behaviour, avatar.character, avatar.scene, focus_m)
     if avatar.is_usd:
         from . import usd_asset
 

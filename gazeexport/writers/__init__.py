@@ -1,8 +1,8 @@
 """Output formats by file extension: each turns (track, curves, rig) into named file contents.
 
 Writers never recompute animation: glTF and USD read Curves + Rig; CSV writes the GazeTrack;
-VRM Animation reads the rig-free Behaviour (``behaviour``: gazeexport.animation.animate.bake's, as the job
-baked it; None: baked here at the curves' rate, filtered). ``anim_only`` (USD only): write just
+VRM Animation reads the rig-free Behaviour (``behaviour``: gazeexport.animation.animate.bake's, baked once
+per export by the job, the same frames the Curves were made from). ``anim_only`` (USD only): write just
 the animation layer (gazeexport.writers.usd). Each writer imports its library (pygltflib,
 OpenUSD) when it runs, so a command pays only for the formats it writes.
 """
@@ -59,12 +59,10 @@ def _csv(path, track, curves, rig, anim_only=False, behaviour=None):
 
 
 def _vrma(path, track, curves, rig, anim_only=False, behaviour=None):
-    from gazeexport.animation.animate import bake
-
     from .vrma import vrma_bytes
 
     if behaviour is None:
-        behaviour = bake(track, curves.fps if curves is not None else 60.0)
+        raise ValueError("a .vrma is written from the baked Behaviour")
     return {path: vrma_bytes(behaviour, name=path.stem)}
 
 
