@@ -157,17 +157,17 @@ def export(
 
     jobs.export(
         jobs.Recording(track_csv, hoppe, participant, start, duration),
-        _character(rig_name, profile, maps, character, flatten, lids_only),
-        jobs.Outputs(output, formats, force),
-        jobs.Motion(fps, focus_distance, not no_filter, anim_only),
+        _character(rig_name, profile, maps, character, lids_only),
+        jobs.Outputs(output, formats, force, anim_only=anim_only, flatten=flatten),
+        jobs.Motion(fps, focus_distance, not no_filter),
         click.echo,
     )
 
 
-def _character(rig_name, profile, maps, character, flatten, lids_only=False):
+def _character(rig_name, profile, maps, character, lids_only=False):
     from gazeexport.jobs import CharacterChoice
 
-    return CharacterChoice(rig_name, profile, tuple(maps), character, flatten, lids_only)
+    return CharacterChoice(rig_name, profile, tuple(maps), character, lids_only)
 
 
 @cli.command()
@@ -239,11 +239,10 @@ def sample(
         seed_value,
         chosen,
         loop,
-        _character(rig_name, profile, maps, character, flatten, lids_only),
-        jobs.Outputs(output, formats, force),
+        _character(rig_name, profile, maps, character, lids_only),
+        jobs.Outputs(output, formats, force, flatten=flatten, plot=plot),
         jobs.Motion(fps, focus_distance, not no_filter),
         click.echo,
-        plot,
     )
 
 
@@ -359,7 +358,7 @@ def view(rig_name, profile, maps, port, no_browser) -> None:
     """Audition OCEAN codes on a local page (127.0.0.1): generate, play and compare two clips, download them."""
     from gazeexport.view.server import serve
 
-    serve(_character(rig_name, profile, maps, None, False), port, not no_browser, click.echo)
+    serve(_character(rig_name, profile, maps, None), port, not no_browser, click.echo)
 
 
 @cli.command()

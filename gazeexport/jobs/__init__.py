@@ -43,7 +43,6 @@ class CharacterChoice:
     profile: str = "auto"  # rig profile of a character file (rigs/profiles), or auto
     maps: tuple[str, ...] = ()  # CHANNEL=NAME overrides
     character: str | None = None  # the node or prim holding the one to animate
-    flatten: bool = False  # USD character: one composed file instead of a layer
     lids_only: bool = False  # a character whose eyes cannot turn: blinks and lid-follow only
 
     @property
@@ -53,11 +52,15 @@ class CharacterChoice:
 
 @dataclass(frozen=True)
 class Outputs:
-    """Where to write: -o (or None for the default name), extra formats beside it, and --force."""
+    """What to write and where: -o (or None for the default name), extra formats beside it, --force, and
+    the options that shape a file rather than the motion in it."""
 
     output: Path | None = None
     formats: str | None = None  # comma-separated, e.g. "glb,usda,csv"
     force: bool = False
+    anim_only: bool = False  # USD from a built-in rig: only the SkelAnimation layer
+    flatten: bool = False  # USD character: one composed file instead of a layer over it
+    plot: bool = False  # sample: also the track's trace plot, <first output>.png
 
 
 @dataclass(frozen=True)
@@ -67,7 +70,6 @@ class Motion:
     fps: float = ANIMATION_FPS
     focus_distance: float = 1.5  # metres
     smooth: bool = True
-    anim_only: bool = False  # USD: only the SkelAnimation layer (built-in rigs)
 
 
 @dataclass(frozen=True)
@@ -108,19 +110,16 @@ def export(source: Recording, character: CharacterChoice, outputs: Outputs, moti
         label = f"p{source.participant:02d}"
     else:
         label = source.csv.stem
+    _check_outputs(character, outputs)
     rig = _load_rig(character, log)
-    if motion.anim_only and character.is_file:
-        raise InputError(
-            "--anim-only is for the built-in rigs; a --rig character file always gets only the animation added"
-        )
     paths = _paths(rig, character, outputs, label, EXPORT_DEFAULTS)
-    if motion.anim_only and not set(paths) <= ANIM_ONLY:
+    if outputs.anim_only and not set(paths) <= ANIM_ONLY:
         raise InputError(
             f"--anim-only writes USD layers only (.usda, .usdc, .usdz), not .{min(set(paths) - ANIM_ONLY)}"
         )
     inputs = (*_track_files(source), *_character_files(rig, character))
     check_writable(_written(paths), outputs.force, inputs=inputs)
-    return _write(rig, paths, _read(source, log), motion, character.flatten, outputs.force, inputs, log)
+    return _write(rig, paths, _read(source, log), motion, outputs, inputs, log)
 
 
 def sample(
@@ -133,20 +132,11 @@ def sample(
     outputs: Outputs,
     motion: Motion,
     log: Log,
-    plot: bool = False,
 ) -> list[Path]:
-    """Sample ``duration_s`` of an OCEAN code (gan.labels) and write it; the paths written.
-    ``plot``: also the track's trace plot, <first output>.png."""
-    from gan.labels import parse_code
+    """Sample ``duration_s`` of an OCEAN code (gan.labels) and write it; the paths written."""
     from gan.sampling import sample_code
 
-    parse_code(code)  # a bad code is reported before anything is loaded
-    _check_motion(motion)
-    rig = _load_rig(character, log)
-    label = _label(code, seed)
-    paths = _paths(rig, character, outputs, label, SAMPLE_DEFAULTS)
-    if plot:
-        paths["trace"] = next(iter(paths.values())).with_suffix(".png")
+    rig, paths = _prepare_sample(code, seed, character, outputs, motion, log)
     inputs = _character_files(rig, character)
     check_writable(_written(paths), outputs.force, inputs=inputs)
     sampled = sample_code(code, duration_s, seed, model, loop)
@@ -154,8 +144,24 @@ def sample(
     log(f"sampling {duration_s:g} s of {what}")
     if sampled.unseen_note:
         log(sampled.unseen_note)
-    rendered = _as_rendered(sampled, motion)
-    return _write(rig, paths, sampled.track, rendered, character.flatten, outputs.force, inputs, log)
+    return _write(rig, paths, sampled.track, _as_rendered(sampled, motion), outputs, inputs, log)
+
+
+def _prepare_sample(
+    code: str, seed: int, character: CharacterChoice, outputs: Outputs, motion: Motion, log: Log
+) -> tuple:
+    """Everything ``sample`` and ``sample_files`` check before sampling: the code (before anything is
+    loaded), the options, the rig or character; (rig, format -> path)."""
+    from gan.labels import parse_code
+
+    parse_code(code)
+    _check_motion(motion)
+    _check_outputs(character, outputs)
+    rig = _load_rig(character, log)
+    paths = _paths(rig, character, outputs, _label(code, seed), SAMPLE_DEFAULTS)
+    if outputs.plot:
+        paths["trace"] = next(iter(paths.values())).with_suffix(".png")
+    return rig, paths
 
 
 def _as_rendered(sampled, motion: Motion) -> Motion:
@@ -177,6 +183,16 @@ def _check_motion(motion: Motion) -> None:
     check_focus(motion.focus_distance)
 
 
+def _check_outputs(character: CharacterChoice, outputs: Outputs) -> None:
+    """The file-shaping options fit the character, before anything is loaded."""
+    if outputs.flatten and not (character.is_file and suffix(character.rig) in USD):
+        raise InputError("--flatten is for a USD character given with --rig (.usd, .usda, .usdc, .usdz)")
+    if outputs.anim_only and character.is_file:
+        raise InputError(
+            "--anim-only is for the built-in rigs; a --rig character file always gets only the animation added"
+        )
+
+
 def check_character(character: CharacterChoice, log: Log) -> None:
     """Load and map the rig or character file now, logging the mapping: InputError (the line ``sample`` would
     print) for one that cannot be animated, before any clip is asked for."""
@@ -186,8 +202,6 @@ def check_character(character: CharacterChoice, log: Log) -> None:
 def _load_rig(character: CharacterChoice, log: Log):
     """A built-in Rig, or the user's character file mapped by its profile (an Avatar; the
     mapping is logged)."""
-    if character.flatten and not (character.is_file and suffix(character.rig) in USD):
-        raise InputError("--flatten is for a USD character given with --rig (.usd, .usda, .usdc, .usdz)")
     if character.is_file:
         from gazeexport.retarget.avatar import load_avatar
         from gazeexport.retarget.mapping import parse_maps
@@ -274,14 +288,13 @@ def _write(
     paths: dict[str, Path],
     track: GazeTrack,
     motion: Motion,
-    flatten: bool,
-    force: bool,
+    outputs: Outputs,
     inputs: tuple[Path, ...],
     log: Log,
 ) -> list[Path]:
     """Animate the track (unless only the track is asked for) and write every output, none over ``inputs``."""
-    contents, base = _contents(rig, paths, track, motion, flatten)
-    written = write_files(contents, force, base, inputs)
+    contents, base = _contents(rig, paths, track, motion, outputs)
+    written = write_files(contents, outputs.force, base, inputs)
     for path in written:
         log(f"wrote {path}")
     if "vrma" in paths:
@@ -290,7 +303,7 @@ def _write(
 
 
 def _contents(
-    rig, paths: dict[str, Path], track: GazeTrack, motion: Motion, flatten: bool
+    rig, paths: dict[str, Path], track: GazeTrack, motion: Motion, outputs: Outputs
 ) -> tuple[dict[Path, bytes], Path | None]:
     """Every output's bytes by path, and the folder below which missing folders may be made."""
     from gazeexport.animation.animate import bake, rig_curves
@@ -306,11 +319,11 @@ def _contents(
         from gazeexport.retarget.avatar import avatar_files
 
         base = paths["avatar"].parent  # a .gltf copy may bring its textures/ folder
-        contents.update(avatar_files(rig, behaviour, paths.pop("avatar"), motion.focus_distance, flatten=flatten))
+        contents.update(avatar_files(rig, behaviour, paths.pop("avatar"), motion.focus_distance, outputs.flatten))
     elif not set(paths) <= TRACK_ONLY | {"vrma"}:
         curves = rig_curves(behaviour, rig, motion.focus_distance)
     for fmt, path in paths.items():
-        contents.update(WRITERS[fmt](path, track, curves, rig, motion.anim_only, behaviour=behaviour))
+        contents.update(WRITERS[fmt](path, track, curves, rig, outputs.anim_only, behaviour=behaviour))
     return contents, base
 
 
@@ -326,15 +339,12 @@ def sample_files(
 ):
     """What ``sample --format FORMATS`` writes without -o, in memory: (gan.sampling.Sampled,
     {format: (path, bytes)}), ``avatar`` for a character file's copy (gazeexport view serves these)."""
-    from gan.labels import parse_code
     from gan.sampling import sample_code
 
-    parse_code(code)
-    _check_motion(motion)
-    rig = _load_rig(character, lambda line: None)
-    paths = _paths(rig, character, Outputs(formats=formats), _label(code, seed), SAMPLE_DEFAULTS)
+    outputs = Outputs(formats=formats)
+    rig, paths = _prepare_sample(code, seed, character, outputs, motion, lambda line: None)
     sampled = sample_code(code, duration_s, seed, model, loop)
-    contents, _ = _contents(rig, paths, sampled.track, _as_rendered(sampled, motion), character.flatten)
+    contents, _ = _contents(rig, paths, sampled.track, _as_rendered(sampled, motion), outputs)
     return sampled, {fmt: (path, contents[path]) for fmt, path in paths.items()}
 
 
