@@ -11,6 +11,7 @@ import click
 from gan.labels import TRAITS
 from gazeexport import __version__
 from gazeexport.core.errors import InputError
+from gazeexport.core.limits import MAX_TRACK_S
 from gazeexport.core.parsing import parse_duration, parse_seed
 from gazeexport.core.rates import ANIMATION_FPS
 from gazeexport.formats.suffixes import known_outputs
@@ -174,7 +175,12 @@ def _character(rig_name, profile, maps, character, lids_only=False):
 @click.option(
     "--ocean", "code", required=True, help="Five letters L/M/H (or ? for open) in the order O, C, E, A, N, e.g. HMLHL."
 )
-@click.option("--duration", default="30s", show_default=True, help="Clip length: 30s, 2m, 1h, 1m30s (at most 2 h).")
+@click.option(
+    "--duration",
+    default="30s",
+    show_default=True,
+    help=f"Clip length: 30s, 2m, 1h, 1m30s (at most {MAX_TRACK_S / 3600:g} h).",
+)
 @click.option(
     "--seed",
     default="0",

@@ -8,8 +8,8 @@ MAX_TRACK_S = 2 * 3600.0
 """Longest track (s): two hours, what sample makes at most; split longer clips (memory and time grow linearly)."""
 MIN_FPS, MAX_FPS = 1.0, 240.0
 """Animation rates (frames per second): up to the 240 Hz of fast eye trackers and high-refresh headsets."""
-MAX_TRACK_ROWS = int(MAX_TRACK_S * 240) + 1
-"""Rows of a track CSV: two hours at 240 Hz."""
+MAX_TRACK_ROWS = int(MAX_TRACK_S * MAX_FPS) + 1
+"""Rows of a track CSV: the longest track at the fastest rate."""
 MAX_TRACK_FILE_BYTES = 256 * 2**20
 """A track CSV: 2 h at 240 Hz of rows with full float precision is about 170 MB."""
 MAX_ASSET_FILE_BYTES = 2 * 2**30

@@ -20,7 +20,7 @@ import numpy as np
 
 from .errors import InputError
 from .files import read_regular, shown
-from .limits import MAX_TRACK_FILE_BYTES, MAX_TRACK_ROWS, MAX_TRACK_S
+from .limits import MAX_FPS, MAX_TRACK_FILE_BYTES, MAX_TRACK_ROWS, MAX_TRACK_S
 
 CSV_COLUMNS = ("time", "x", "y", "pupil_mm", "blink")
 PUPIL_RANGE_MM = (1.0, 10.0)
@@ -71,7 +71,9 @@ def _check(arrays: dict[str, np.ndarray]) -> None:
             raise InputError(f"track column {name!r} has a non-finite value at row {bad[0] + 1}")
     span = arrays["time"][-1] - arrays["time"][0]
     if not span <= MAX_TRACK_S:
-        raise InputError(f"track lasts {span:g} s; at most {MAX_TRACK_S:g} s (2 h) are animated: split it")
+        raise InputError(
+            f"track lasts {span:g} s; at most {MAX_TRACK_S:g} s ({MAX_TRACK_S / 3600:g} h) are animated: split it"
+        )
     steps = np.diff(arrays["time"])
     if np.any(steps <= 0):
         row = int(np.flatnonzero(steps <= 0)[0]) + 2
@@ -110,7 +112,10 @@ def read_track_csv(path: Path) -> GazeTrack:
         )
     body = [(number, line) for number, line in enumerate(lines[first + 1 :], start=first + 2) if line.strip()]
     if len(body) > MAX_TRACK_ROWS:
-        raise InputError(f"track file {shown(path)} has {len(body)} rows; at most {MAX_TRACK_ROWS} (2 h at 240 Hz)")
+        raise InputError(
+            f"track file {shown(path)} has {len(body)} rows; at most {MAX_TRACK_ROWS} "
+            f"({MAX_TRACK_S / 3600:g} h at {MAX_FPS:g} Hz)"
+        )
     columns = [header.index(name) for name in CSV_COLUMNS]
     values = _parse_rows(path, body, len(header), columns)
     try:
