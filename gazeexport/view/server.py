@@ -110,95 +110,95 @@ def attachment(name: str) -> str:
     return f"attachment; filename=\"{plain}\"; filename*=UTF-8''{quote(name, safe='')}"
 
 
+class PageHandler(BaseHTTPRequestHandler):
+    """The page's requests: GET / (the page with this run's token), /static/*, /api/clip/ID.FORMAT; POST
+    /api/sample with the token. Anything whose Host or Origin is not this server's is refused (403)."""
+
+    clips: Clips  # the server's clips and the page's token: set on each server's own subclass (make_server)
+    token: str
+
+    def handle(self) -> None:
+        try:
+            super().handle()
+        except (BrokenPipeError, ConnectionResetError):
+            pass  # the client left; nothing to tell it
+
+    def do_GET(self) -> None:  # noqa: N802 (the http.server name)
+        self._answer("GET")
+
+    def do_POST(self) -> None:  # noqa: N802
+        self._answer("POST")
+
+    def _answer(self, method: str) -> None:
+        url = urlparse(self.path)
+        try:
+            refused = self._foreign()
+            if refused:
+                self._json(HTTPStatus.FORBIDDEN, {"error": refused})
+            elif url.path == "/api/sample":
+                if method != "POST":
+                    self._json(HTTPStatus.METHOD_NOT_ALLOWED, {"error": "sampling takes POST, from the page"})
+                elif not hmac.compare_digest(self.headers.get(TOKEN_HEADER, ""), self.token):
+                    self._json(HTTPStatus.FORBIDDEN, {"error": "sampling takes the token of the page served here"})
+                else:
+                    query = {key: values[0] for key, values in parse_qs(url.query).items()}
+                    self._json(HTTPStatus.OK, self.clips.sample(query))
+            elif method != "GET":
+                self._json(HTTPStatus.METHOD_NOT_ALLOWED, {"error": f"{url.path[:60]} takes GET"})
+            elif url.path == "/":
+                page = (STATIC / "index.html").read_bytes()
+                page = page.replace(TOKEN_SLOT, TOKEN_SLOT.replace(b'content=""', f'content="{self.token}"'.encode()))
+                self._send(HTTPStatus.OK, page, "text/html; charset=utf-8")
+            elif url.path.startswith("/static/"):
+                self._static(url.path.removeprefix("/static/"))
+            elif url.path.startswith("/api/clip/"):
+                clip_id, _, fmt = url.path.removeprefix("/api/clip/").partition(".")
+                name, data = self.clips.file(clip_id, fmt)
+                self._send(HTTPStatus.OK, data, "application/octet-stream", {"Content-Disposition": attachment(name)})
+            else:
+                self._json(HTTPStatus.NOT_FOUND, {"error": f"nothing at {url.path[:60]}"})
+        except Busy as error:
+            self._json(HTTPStatus.TOO_MANY_REQUESTS, {"error": str(error)})
+        except InputError as error:
+            self._json(HTTPStatus.BAD_REQUEST, {"error": str(error)})
+
+    def _foreign(self) -> str:
+        """Why the request is not the page's own (a Host or Origin other than this server's), or ''."""
+        port = self.server.server_address[1]
+        hosts = {f"127.0.0.1:{port}", f"localhost:{port}"}
+        if self.headers.get("Host", "") not in hosts:
+            return f"this server answers only http://127.0.0.1:{port}/"
+        origin = self.headers.get("Origin")
+        if origin is not None and origin not in {f"http://{host}" for host in hosts}:
+            return "this server answers only its own page"
+        return ""
+
+    def _static(self, name: str) -> None:
+        root = Path(str(STATIC)).resolve()
+        target = (root / name).resolve()
+        if not target.is_relative_to(root) or not target.is_file():
+            raise InputError(f"no file {name[:60]}")
+        kind = "text/javascript" if target.suffix == ".js" else mimetypes.guess_type(target.name)[0]
+        self._send(HTTPStatus.OK, target.read_bytes(), kind or "application/octet-stream")
+
+    def _json(self, status: HTTPStatus, value: dict) -> None:
+        self._send(status, json.dumps(value).encode("utf-8"), "application/json")
+
+    def _send(self, status: HTTPStatus, body: bytes, kind: str, headers: dict | None = None) -> None:
+        self.send_response(status)
+        for key, value in {"Content-Type": kind, "Content-Length": str(len(body)), **(headers or {})}.items():
+            self.send_header(key, value)
+        self.end_headers()
+        self.wfile.write(body)
+
+    def log_message(self, format: str, *args) -> None:  # quiet: the CLI prints the URL only
+        pass
+
+
 def make_server(character: CharacterChoice, port: int = 0) -> ThreadingHTTPServer:
     """The page's server on 127.0.0.1:``port`` (0: a free one), not yet serving."""
-    clips = Clips(character)
-    token = secrets.token_urlsafe(24)
-
-    class Handler(BaseHTTPRequestHandler):
-        clips = None  # set below: the server's clips, for tests
-
-        def handle(self) -> None:
-            try:
-                super().handle()
-            except (BrokenPipeError, ConnectionResetError):
-                pass  # the client left; nothing to tell it
-
-        def do_GET(self) -> None:  # noqa: N802 (the http.server name)
-            self._answer("GET")
-
-        def do_POST(self) -> None:  # noqa: N802
-            self._answer("POST")
-
-        def _answer(self, method: str) -> None:
-            url = urlparse(self.path)
-            try:
-                refused = self._foreign()
-                if refused:
-                    self._json(HTTPStatus.FORBIDDEN, {"error": refused})
-                elif url.path == "/api/sample":
-                    if method != "POST":
-                        self._json(HTTPStatus.METHOD_NOT_ALLOWED, {"error": "sampling takes POST, from the page"})
-                    elif not hmac.compare_digest(self.headers.get(TOKEN_HEADER, ""), token):
-                        self._json(HTTPStatus.FORBIDDEN, {"error": "sampling takes the token of the page served here"})
-                    else:
-                        query = {key: values[0] for key, values in parse_qs(url.query).items()}
-                        self._json(HTTPStatus.OK, clips.sample(query))
-                elif method != "GET":
-                    self._json(HTTPStatus.METHOD_NOT_ALLOWED, {"error": f"{url.path[:60]} takes GET"})
-                elif url.path == "/":
-                    page = (STATIC / "index.html").read_bytes()
-                    page = page.replace(TOKEN_SLOT, TOKEN_SLOT.replace(b'content=""', f'content="{token}"'.encode()))
-                    self._send(HTTPStatus.OK, page, "text/html; charset=utf-8")
-                elif url.path.startswith("/static/"):
-                    self._static(url.path.removeprefix("/static/"))
-                elif url.path.startswith("/api/clip/"):
-                    clip_id, _, fmt = url.path.removeprefix("/api/clip/").partition(".")
-                    name, data = clips.file(clip_id, fmt)
-                    self._send(
-                        HTTPStatus.OK, data, "application/octet-stream", {"Content-Disposition": attachment(name)}
-                    )
-                else:
-                    self._json(HTTPStatus.NOT_FOUND, {"error": f"nothing at {url.path[:60]}"})
-            except Busy as error:
-                self._json(HTTPStatus.TOO_MANY_REQUESTS, {"error": str(error)})
-            except InputError as error:
-                self._json(HTTPStatus.BAD_REQUEST, {"error": str(error)})
-
-        def _foreign(self) -> str:
-            """Why the request is not the page's own (a Host or Origin other than this server's), or ''."""
-            port = self.server.server_address[1]
-            hosts = {f"127.0.0.1:{port}", f"localhost:{port}"}
-            if self.headers.get("Host", "") not in hosts:
-                return f"this server answers only http://127.0.0.1:{port}/"
-            origin = self.headers.get("Origin")
-            if origin is not None and origin not in {f"http://{host}" for host in hosts}:
-                return "this server answers only its own page"
-            return ""
-
-        def _static(self, name: str) -> None:
-            root = Path(str(STATIC)).resolve()
-            target = (root / name).resolve()
-            if not target.is_relative_to(root) or not target.is_file():
-                raise InputError(f"no file {name[:60]}")
-            kind = "text/javascript" if target.suffix == ".js" else mimetypes.guess_type(target.name)[0]
-            self._send(HTTPStatus.OK, target.read_bytes(), kind or "application/octet-stream")
-
-        def _json(self, status: HTTPStatus, value: dict) -> None:
-            self._send(status, json.dumps(value).encode("utf-8"), "application/json")
-
-        def _send(self, status: HTTPStatus, body: bytes, kind: str, headers: dict | None = None) -> None:
-            self.send_response(status)
-            for key, value in {"Content-Type": kind, "Content-Length": str(len(body)), **(headers or {})}.items():
-                self.send_header(key, value)
-            self.end_headers()
-            self.wfile.write(body)
-
-        def log_message(self, format: str, *args) -> None:  # quiet: the CLI prints the URL only
-            pass
-
-    Handler.clips = clips
-    server = ThreadingHTTPServer(("127.0.0.1", port), Handler)
+    handler = type("Handler", (PageHandler,), {"clips": Clips(character), "token": secrets.token_urlsafe(24)})
+    server = ThreadingHTTPServer(("127.0.0.1", port), handler)
     server.daemon_threads = True
     return server
 
