@@ -171,7 +171,7 @@ def test_the_page_plays_two_codes_as_the_server_sampled_them(server):
     assert report["results"]["A"]["code"] == "HMLHL" and report["results"]["B"]["code"] == "LHHLH"
     assert report["results"]["A"]["family"] == "event MDN" and report["results"]["B"]["family"] == "paper cGAN"
     assert "(paper cGAN), seed 1" in report["messages"]["B"]  # the page names the kind of network
-    assert min(report["played"].values()) > 0.2  # both loop on their own
+    assert min(report["played"].values()) > 0.5  # both play on their own (the probe waits up to 20 s)
     rig = load_rig("reference")
     for name in ("A", "B"):
         track = GazeTrack(**report["results"][name]["track"])

@@ -32,8 +32,14 @@ try {
   }
   const messages = await page.evaluate(() => ({ A: window.gazeexportView.message('A').text, B: window.gazeexportView.message('B').text }));
   const started = await page.evaluate(() => ({ A: window.gazeexportView.now('A'), B: window.gazeexportView.now('B') }));
-  await page.waitForTimeout(700);
-  const played = await page.evaluate((s) => ({ A: window.gazeexportView.now('A') - s.A, B: window.gazeexportView.now('B') - s.B }), started);
+  // both clips play on their own: wait (up to 20 s, however slowly a loaded machine renders) until each has
+  // advanced by more than 0.5 s of clip time
+  const advanced = (s) => ({ A: window.gazeexportView.now('A') - s.A, B: window.gazeexportView.now('B') - s.B });
+  await page.waitForFunction(
+    (s) => Math.min(window.gazeexportView.now('A') - s.A, window.gazeexportView.now('B') - s.B) > 0.5,
+    started, { timeout: 20_000 },
+  ).catch(() => {});  // a clip that does not play is reported (played), not a probe failure
+  const played = await page.evaluate(advanced, started);
   if (screenshot) await writeFile(screenshot, await page.screenshot({ fullPage: true }));
   const rotations = {};
   for (const name of ['A', 'B']) {
