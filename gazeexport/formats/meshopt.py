@@ -160,77 +160,93 @@ def _triangles(data: bytes, count: int) -> np.ndarray:
         raise ValueError(f"{len(data)} bytes cannot hold {triangles} triangles (truncated)")
     if data[0] != TRIANGLE_HEADER:
         raise ValueError(f"header byte 0x{data[0]:02x} is not a TRIANGLES stream's 0xe1")
-    end = len(data) - 16
-    codeaux = data[end:]
+    decoder = _TriangleDecoder(data, 1 + triangles)
     out = np.empty(count, np.uint32)
-    edges = [(MASK32, MASK32)] * 16
-    vertices = [MASK32] * 16
-    edge_at = vertex_at = 0
-    nxt = last = 0
-    pos = 1 + triangles  # the extra data after the codes
     for i in range(triangles):
         code = data[1 + i]
         high, low = code >> 4, code & 15
-        if high < 15:
-            a, b = edges[(edge_at - 1 - high) & 15]
-            if low == 0:
-                c, nxt = nxt, (nxt + 1) & MASK32
-            elif low < 13:
-                c = vertices[(vertex_at - 1 - low) & 15]
-            elif low < 15:
-                last = c = (last + (1 if low == 14 else -1)) & MASK32
-            else:
-                v, pos = _vbyte(data, pos, end)
-                last = c = (last + _unzigzag32(v)) & MASK32
-            if low == 0 or low >= 13:
-                vertices[vertex_at] = c
-                vertex_at = (vertex_at + 1) & 15
-            edges[edge_at] = (c, b)
-            edges[(edge_at + 1) & 15] = (a, c)
-            edge_at = (edge_at + 2) & 15
-        else:
-            if low < 14:
-                extra = codeaux[low]
-                explicit = False
-            else:
-                if pos >= end:
-                    raise ValueError(f"the index stream is truncated at byte {pos}")
-                extra = data[pos]
-                pos += 1
-                explicit = True
-                if extra == 0:
-                    nxt = 0
-            z, w = extra >> 4, extra & 15
-            if low == 15:
-                v, pos = _vbyte(data, pos, end)
-                last = a = (last + _unzigzag32(v)) & MASK32
-            else:
-                a, nxt = nxt, (nxt + 1) & MASK32
-            corners = []
-            for part in (z, w):
-                if part == 0:
-                    index, nxt = nxt, (nxt + 1) & MASK32
-                elif part == 15 and explicit:
-                    v, pos = _vbyte(data, pos, end)
-                    last = index = (last + _unzigzag32(v)) & MASK32
-                else:
-                    index = vertices[(vertex_at - part) & 15]
-                corners.append(index)
-            b, c = corners
-            vertices[vertex_at] = a
-            vertex_at = (vertex_at + 1) & 15
-            for part, index in ((z, b), (w, c)):
-                if part == 0 or (part == 15 and explicit):
-                    vertices[vertex_at] = index
-                    vertex_at = (vertex_at + 1) & 15
-            edges[edge_at] = (b, a)
-            edges[(edge_at + 1) & 15] = (c, b)
-            edges[(edge_at + 2) & 15] = (a, c)
-            edge_at = (edge_at + 3) & 15
-        out[3 * i : 3 * i + 3] = (a, b, c)
-    if pos != end:
-        raise ValueError(f"the triangle stream has {end - pos} bytes left over before its tail")
+        out[3 * i : 3 * i + 3] = decoder.from_edge(high, low) if high < 15 else decoder.free(low)
+    if decoder.pos != decoder.end:
+        raise ValueError(f"the triangle stream has {decoder.end - decoder.pos} bytes left over before its tail")
     return out
+
+
+class _TriangleDecoder:
+    """The index codec's state over one stream: the 16 most recent edges and vertices (FIFOs), the next new
+    index, the last explicit one, and the read position of the extra data after the codes (which ends
+    where the 16 code-auxiliary bytes begin)."""
+
+    def __init__(self, data: bytes, extra_from: int):
+        self.data, self.end = data, len(data) - 16
+        self.codeaux = data[self.end :]
+        self.edges = [(MASK32, MASK32)] * 16
+        self.vertices = [MASK32] * 16
+        self.edge_at = self.vertex_at = 0
+        self.next = self.last = 0
+        self.pos = extra_from
+
+    def _new(self) -> int:
+        index, self.next = self.next, (self.next + 1) & MASK32
+        return index
+
+    def _explicit(self) -> int:
+        value, self.pos = _vbyte(self.data, self.pos, self.end)
+        self.last = (self.last + _unzigzag32(value)) & MASK32
+        return self.last
+
+    def _push_vertex(self, index: int) -> None:
+        self.vertices[self.vertex_at] = index
+        self.vertex_at = (self.vertex_at + 1) & 15
+
+    def _push_edges(self, *edges: tuple[int, int]) -> None:
+        for edge in edges:
+            self.edges[self.edge_at] = edge
+            self.edge_at = (self.edge_at + 1) & 15
+
+    def from_edge(self, high: int, low: int) -> tuple[int, int, int]:
+        """A triangle on a recent edge (code's high nibble < 15); its third vertex by the low nibble."""
+        a, b = self.edges[(self.edge_at - 1 - high) & 15]
+        if low == 0:
+            c = self._new()
+        elif low < 13:
+            c = self.vertices[(self.vertex_at - 1 - low) & 15]
+        elif low < 15:
+            self.last = c = (self.last + (1 if low == 14 else -1)) & MASK32
+        else:
+            c = self._explicit()
+        if low == 0 or low >= 13:
+            self._push_vertex(c)
+        self._push_edges((c, b), (a, c))
+        return a, b, c
+
+    def free(self, low: int) -> tuple[int, int, int]:
+        """A triangle sharing no recent edge (code's high nibble 15), its corners coded by an extra byte."""
+        if low < 14:
+            extra, explicit = self.codeaux[low], False
+        else:
+            if self.pos >= self.end:
+                raise ValueError(f"the index stream is truncated at byte {self.pos}")
+            extra, explicit = self.data[self.pos], True
+            self.pos += 1
+            if extra == 0:
+                self.next = 0
+        z, w = extra >> 4, extra & 15
+        a = self._explicit() if low == 15 else self._new()
+        corners = []
+        for part in (z, w):
+            if part == 0:
+                corners.append(self._new())
+            elif part == 15 and explicit:
+                corners.append(self._explicit())
+            else:
+                corners.append(self.vertices[(self.vertex_at - part) & 15])
+        b, c = corners
+        self._push_vertex(a)
+        for part, index in ((z, b), (w, c)):
+            if part == 0 or (part == 15 and explicit):
+                self._push_vertex(index)
+        self._push_edges((b, a), (c, b), (a, c))
+        return a, b, c
 
 
 def _sequence(data: bytes, count: int) -> np.ndarray:
