@@ -237,14 +237,9 @@ def sample(
     """Sample personality-driven eye behaviour from the trained models and write it as animation files."""
     from gazeexport import jobs
 
-    seconds = parse_duration(duration)
-    seed_value = parse_seed(seed)
+    seconds, seed_value = parse_duration(duration), parse_seed(seed)
     jobs.sample(
-        code,
-        seconds,
-        seed_value,
-        chosen,
-        loop,
+        jobs.Clip(code, seconds, seed_value, chosen, loop),
         _character(rig_name, profile, maps, character, lids_only),
         jobs.Outputs(output, formats, force, flatten=flatten, plot=plot),
         jobs.Motion(fps, focus_distance, not no_filter),

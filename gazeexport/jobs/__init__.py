@@ -73,6 +73,23 @@ class Motion:
 
 
 @dataclass(frozen=True)
+class Clip:
+    """What to sample: an OCEAN code (gan.labels), its length, the seed, the model (None: the default),
+    and whether the clip loops."""
+
+    code: str
+    duration_s: float = 30.0
+    seed: int = 0
+    model: str | None = None
+    loop: bool = False
+
+    @property
+    def label(self) -> str:
+        """The default file stem, e.g. HMLHL_s0 ('?' is awkward in file names: x)."""
+        return f"{self.code.strip().upper().replace('?', 'x')}_s{self.seed}"
+
+
+@dataclass(frozen=True)
 class Recording:
     """A track to export: a CSV, or a participant of a Hoppe et al. 2018 data set folder."""
 
@@ -122,43 +139,29 @@ def export(source: Recording, character: CharacterChoice, outputs: Outputs, moti
     return _write(rig, paths, _read(source, log), motion, outputs, inputs, log)
 
 
-def sample(
-    code: str,
-    duration_s: float,
-    seed: int,
-    model: str | None,
-    loop: bool,
-    character: CharacterChoice,
-    outputs: Outputs,
-    motion: Motion,
-    log: Log,
-) -> list[Path]:
-    """Sample ``duration_s`` of an OCEAN code (gan.labels) and write it; the paths written."""
-    from gan.sampling import sample_code
-
-    rig, paths = _prepare_sample(code, seed, character, outputs, motion, log)
+def sample(clip: Clip, character: CharacterChoice, outputs: Outputs, motion: Motion, log: Log) -> list[Path]:
+    """Sample the clip and write it; the paths written."""
+    rig, paths = _prepare_sample(clip, character, outputs, motion, log)
     inputs = _character_files(rig, character)
     check_writable(_written(paths), outputs.force, inputs=inputs)
-    sampled = sample_code(code, duration_s, seed, model, loop)
-    what = f"{sampled.condition.code} from the {sampled.condition.model} model ({sampled.family}, seed {seed})"
-    log(f"sampling {duration_s:g} s of {what}")
+    sampled = _sampled(clip)
+    what = f"{sampled.condition.code} from the {sampled.condition.model} model ({sampled.family}, seed {clip.seed})"
+    log(f"sampling {clip.duration_s:g} s of {what}")
     if sampled.unseen_note:
         log(sampled.unseen_note)
     return _write(rig, paths, sampled.track, _as_rendered(sampled, motion), outputs, inputs, log)
 
 
-def _prepare_sample(
-    code: str, seed: int, character: CharacterChoice, outputs: Outputs, motion: Motion, log: Log
-) -> tuple:
+def _prepare_sample(clip: Clip, character: CharacterChoice, outputs: Outputs, motion: Motion, log: Log) -> tuple:
     """Everything ``sample`` and ``sample_files`` check before sampling: the code (before anything is
     loaded), the options, the rig or character; (rig, format -> path)."""
     from gan.labels import parse_code
 
-    parse_code(code)
+    parse_code(clip.code)
     _check_motion(motion)
     _check_outputs(character, outputs)
     rig = _load_rig(character, log)
-    paths = _paths(rig, character, outputs, _label(code, seed), SAMPLE_DEFAULTS)
+    paths = _paths(rig, character, outputs, clip.label, SAMPLE_DEFAULTS)
     if outputs.plot:
         paths["trace"] = next(iter(paths.values())).with_suffix(".png")
     return rig, paths
@@ -170,9 +173,11 @@ def _as_rendered(sampled, motion: Motion) -> Motion:
     return replace(motion, smooth=False) if sampled.clean else motion
 
 
-def _label(code: str, seed: int) -> str:
-    """The default file stem of a sampled clip, e.g. HMLHL_s0 ('?' is awkward in file names: x)."""
-    return f"{code.strip().upper().replace('?', 'x')}_s{seed}"
+def _sampled(clip: Clip):
+    """The clip's gan.sampling.Sampled."""
+    from gan.sampling import sample_code
+
+    return sample_code(clip.code, clip.duration_s, clip.seed, clip.model, clip.loop)
 
 
 def _check_motion(motion: Motion) -> None:
@@ -222,10 +227,10 @@ def _load_rig(character: CharacterChoice, log: Log):
     return rigs.load_rig(character.rig)
 
 
-def planned_paths(character: CharacterChoice, outputs: Outputs, code: str, seed: int) -> dict[str, Path]:
+def planned_paths(clip: Clip, character: CharacterChoice, outputs: Outputs) -> dict[str, Path]:
     """The files ``sample`` would write (format -> path) for -o ``outputs.output``, without loading
     anything (a character file needs ``outputs.output``)."""
-    return _paths(None, character, outputs, _label(code, seed), SAMPLE_DEFAULTS)
+    return _paths(None, character, outputs, clip.label, SAMPLE_DEFAULTS)
 
 
 def _paths(rig, character: CharacterChoice, outputs: Outputs, label: str, defaults: _Defaults) -> dict[str, Path]:
@@ -327,23 +332,12 @@ def _contents(
     return contents, base
 
 
-def sample_files(
-    code: str,
-    duration_s: float,
-    seed: int,
-    model: str | None,
-    loop: bool,
-    character: CharacterChoice,
-    motion: Motion,
-    formats: str | None = None,
-):
+def sample_files(clip: Clip, character: CharacterChoice, motion: Motion, formats: str | None = None):
     """What ``sample --format FORMATS`` writes without -o, in memory: (gan.sampling.Sampled,
     {format: (path, bytes)}), ``avatar`` for a character file's copy (gazeexport view serves these)."""
-    from gan.sampling import sample_code
-
     outputs = Outputs(formats=formats)
-    rig, paths = _prepare_sample(code, seed, character, outputs, motion, lambda line: None)
-    sampled = sample_code(code, duration_s, seed, model, loop)
+    rig, paths = _prepare_sample(clip, character, outputs, motion, lambda line: None)
+    sampled = _sampled(clip)
     contents, _ = _contents(rig, paths, sampled.track, _as_rendered(sampled, motion), outputs)
     return sampled, {fmt: (path, contents[path]) for fmt, path in paths.items()}
 

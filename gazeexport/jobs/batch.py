@@ -40,7 +40,7 @@ from pathlib import Path
 from gazeexport.core.errors import InputError, missing_extra
 from gazeexport.core.files import read_regular, shown
 from gazeexport.core.parsing import parse_duration, parse_seed
-from gazeexport.jobs import CharacterChoice, Motion, Outputs, planned_paths, sample
+from gazeexport.jobs import CharacterChoice, Clip, Motion, Outputs, planned_paths, sample
 from gazeexport.jobs.batch_record import RecordFile, file_entry, previous, still_done
 from gazeexport.jobs.batch_workers import ClusterRun, LocalRun, Stopped, remove_partials, signals
 
@@ -62,6 +62,10 @@ class Row:
     rig: str
     formats: str | None
     loop: bool
+
+    def clip(self) -> Clip:
+        """What the row samples (the default model)."""
+        return Clip(self.ocean, self.duration_s, self.seed, None, self.loop)
 
     def arguments(self) -> dict:
         """What the row asks for, as recorded in batch.jsonl (the line is not part of it)."""
@@ -125,7 +129,7 @@ def plan(rows: list[Row], outdir: Path) -> tuple[list[Row], dict[int, str]]:
             raise InputError(f"manifest lines {names[row.name]} and {row.line} both name their clip {row.name!r}")
         names[row.name] = row.line
         try:
-            paths = planned_paths(CharacterChoice(row.rig), _outputs(row, outdir), row.ocean, row.seed).values()
+            paths = planned_paths(row.clip(), CharacterChoice(row.rig), _outputs(row, outdir)).values()
         except InputError as error:
             bad[row.line] = str(error)
             continue
@@ -150,7 +154,7 @@ def run_row(row: Row, outdir: str) -> dict:
     start = time.perf_counter()
     try:
         character, outputs = CharacterChoice(row.rig), _outputs(row, Path(outdir))
-        written = sample(row.ocean, row.duration_s, row.seed, None, row.loop, character, outputs, Motion(), _quiet)
+        written = sample(row.clip(), character, outputs, Motion(), _quiet)
     except InputError as error:
         return {"line": row.line, "arguments": row.arguments(), "error": str(error)}
     except Exception as error:  # a bug or a broken file's surprise: this row fails, the others go on
@@ -240,7 +244,7 @@ def remove_unrecorded(rows: list[Row], records: dict, outdir: Path, since: float
     for row in rows:
         if "outputs" in records.get(row.name, {}):
             continue
-        for path in planned_paths(CharacterChoice(row.rig), _outputs(row, outdir), row.ocean, row.seed).values():
+        for path in planned_paths(row.clip(), CharacterChoice(row.rig), _outputs(row, outdir)).values():
             with contextlib.suppress(OSError):
                 if path.is_file() and path.stat().st_mtime >= since:
                     path.unlink()

@@ -36,7 +36,7 @@ from urllib.parse import parse_qs, quote, urlparse
 from gazeexport.core.errors import InputError
 from gazeexport.core.parsing import parse_duration, parse_seed
 from gazeexport.formats.suffixes import GLTF_CONTAINERS, suffix
-from gazeexport.jobs import CharacterChoice, Motion, check_character, sample_files
+from gazeexport.jobs import CharacterChoice, Clip, Motion, check_character, sample_files
 
 MAX_VIEW_S = 60.0
 KEPT_CLIPS = 8
@@ -70,7 +70,7 @@ class Clips:
             raise Busy("one clip is being sampled; try again when it is done")
         try:  # the bookkeeping too: another request may start the moment the lock is free
             formats = "csv" if self.character.is_file else DOWNLOADS
-            sampled, files = sample_files(code, duration, seed, model, False, self.character, Motion(), formats)
+            sampled, files = sample_files(Clip(code, duration, seed, model), self.character, Motion(), formats)
             self.count += 1
             clip_id = f"c{self.count}"
             kept = {fmt: (path.name, data) for fmt, (path, data) in files.items()}
