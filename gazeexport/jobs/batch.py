@@ -223,11 +223,14 @@ def _run(
             for row, result in _progress(run.finished(), len(todo)):
                 record(row, result)
     except Stopped as stopped:
-        with signals(signal.SIG_IGN):  # the clean-up runs to its end, however often Ctrl-C is pressed
-            for row, result in run.stop():
-                record(row, result)
-            remove_partials(outdir)
-            remove_unrecorded(todo, records, outdir, started)
+        # from here on the process is ending: the clean-up, the record's close and the exit run to their end,
+        # however often Ctrl-C is pressed (restoring the old handlers let a second press kill it mid-way)
+        for number in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(number, signal.SIG_IGN)
+        for row, result in run.stop():
+            record(row, result)
+        remove_partials(outdir)
+        remove_unrecorded(todo, records, outdir, started)
         made = sum(row.name in records and "outputs" in records[row.name] for row in todo)
         raise BatchStopped(stopped.status, made, len(todo) - made) from None
     except BaseException:  # anything else that ends the batch ends its workers too
@@ -252,7 +255,8 @@ def remove_unrecorded(rows: list[Row], records: dict, outdir: Path, since: float
 
 class BatchStopped(Exception):
     """A batch stopped by Ctrl-C or SIGTERM after recording every finished row: ``status`` (130 or 143), rows
-    ``made`` this run and rows ``left`` (not started, or cut short and to be made again on resume)."""
+    ``made`` this run and rows ``left`` (not started, or cut short and to be made again on resume). SIGINT and
+    SIGTERM stay ignored once it is raised: the process is to exit with ``status``."""
 
     def __init__(self, status: int, made: int, left: int):
         super().__init__(f"stopped: {made} done, {left} not started; rerun to resume")

@@ -32,10 +32,9 @@ def _raise_stopped(number, frame):
 
 
 @contextlib.contextmanager
-def signals(handler=_raise_stopped):
-    """Within: SIGINT and SIGTERM go to ``handler`` (default: raise Stopped in the main thread; pass
-    ``signal.SIG_IGN`` to let a clean-up finish); the previous handlers come back after."""
-    previous = {number: signal.signal(number, handler) for number in (signal.SIGINT, signal.SIGTERM)}
+def signals():
+    """Within: SIGINT and SIGTERM raise Stopped in the main thread; the previous handlers come back after."""
+    previous = {number: signal.signal(number, _raise_stopped) for number in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
