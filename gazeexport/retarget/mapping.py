@@ -267,8 +267,8 @@ def _gaze_mode(profile: Profile, ext: dict) -> tuple[str, dict[str, tuple[float,
         default_out = 1.0 if by == "expressions" else 10.0
         ranges = {
             d: (
-                _range_value(look, k, "inputMaxValue", 90.0, MAX_INPUT_DEG),
-                _range_value(look, k, "outputScale", default_out, MAX_OUTPUT),
+                _range_value(look, k, "inputMaxValue", 90.0),
+                _range_value(look, k, "outputScale", default_out),
             )
             for d, k in keys.items()
         }
@@ -284,8 +284,8 @@ def _gaze_mode(profile: Profile, ext: dict) -> tuple[str, dict[str, tuple[float,
         default_out = 1.0 if by == "expressions" else 10.0
         ranges = {
             d: (
-                _range_value(first, k, "xRange", 90.0, MAX_INPUT_DEG),
-                _range_value(first, k, "yRange", default_out, MAX_OUTPUT),
+                _range_value(first, k, "xRange", 90.0),
+                _range_value(first, k, "yRange", default_out),
             )
             for d, k in keys.items()
         }
@@ -298,19 +298,26 @@ MAX_INPUT_DEG = 180.0  # a range map's input: degrees off straight ahead
 MAX_OUTPUT = 90.0  # a range map's output: degrees (no eye turns further in its socket) or a weight (clipped to 1)
 
 
-def _range_value(holder: dict, key: str, field: str, default: float, high: float) -> float:
-    """A VRM lookAt range map's ``field`` (``default`` when absent); InputError unless it is a finite number
-    from 0 to ``high`` (an input of 0 would divide by zero, so inputs must be above 0)."""
+def range_map_problem(value, is_input: bool) -> str | None:
+    """Why ``value`` cannot be a VRM lookAt range map's input (``is_input``: VRM 1.0 inputMaxValue, 0.x
+    xRange, degrees) or output (outputScale, yRange: degrees or a weight), or None when it can: an input must
+    be a finite number above 0 (0 would divide by zero) and at most MAX_INPUT_DEG, an output one from 0 to
+    MAX_OUTPUT. The reason reads after the field's name: "is 3e+38; it must be a number ..."."""
+    high = MAX_INPUT_DEG if is_input else MAX_OUTPUT
+    valid = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if valid and (0 < value <= high if is_input else 0 <= value <= high):
+        return None
+    bounds = "above 0 and at most" if is_input else "from 0 to"
+    return f"is {str(value)[:20]}; it must be a number {bounds} {high:g}"
+
+
+def _range_value(holder: dict, key: str, field: str, default: float) -> float:
+    """A VRM lookAt range map's ``field`` (``default`` when absent); InputError when range_map_problem finds one."""
     entry = holder.get(key)
     value = entry.get(field, default) if isinstance(entry, dict) else default
-    inputs = field in ("inputMaxValue", "xRange")
-    valid = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    if not valid or not (0 < value <= high if inputs else 0 <= value <= high):
-        shown_value = str(value)[:20]
-        raise InputError(
-            f"the VRM lookAt {key}.{field} is {shown_value}; it must be a number "
-            f"{'above 0 and at most' if inputs else 'from 0 to'} {high:g}"
-        )
+    problem = range_map_problem(value, field in ("inputMaxValue", "xRange"))
+    if problem:
+        raise InputError(f"the VRM lookAt {key}.{field} {problem}")
     return float(value)
 
 
