@@ -251,19 +251,24 @@ class Gltf(_Object):
     extensions_required: list[str] | UnsetType = UNSET
 
 
-_BOUND = re.compile(r"Expected `float` [<>]=? \S+")
+_BOUND = re.compile(r"Expected `float` [<>]=? -?3\.4028234663852886e\+38")  # the float32 range: "finite"
 
 
 def check_document(document) -> None:
     """Check a glTF JSON value against the types above and its indices against the lists they
     name; ValueError with the first problem and its JSON path (``$.nodes[3].rotation: ...``)."""
+    _check_indices(typed(document, Gltf))
+
+
+def typed(value, kind: type[Struct], where: str = "$"):
+    """A JSON value read as ``kind``; ValueError with the first problem and its JSON path, ``where`` being the
+    value's own path in its document (``$.extensions.VRM.humanoid[2].node: Expected int >= 0``)."""
     try:
-        gltf = msgspec.convert(document, Gltf)
+        return msgspec.convert(value, kind)
     except msgspec.ValidationError as error:
-        text, _, where = str(error).partition(" - at ")
+        text, _, at = str(error).partition(" - at ")
         text = _BOUND.sub("Expected a finite number", text)
-        raise ValueError(f"{where.strip('`') or '$'}: {text.replace('`', '')}") from None
-    _check_indices(gltf)
+        raise ValueError(f"{where}{at.strip('`')[1:]}: {text.replace('`', '')}") from None
 
 
 def _check_indices(gltf: Gltf) -> None:
