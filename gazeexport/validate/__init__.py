@@ -39,9 +39,9 @@ def validate_file(path: Path) -> FileReport:
 
         checks = (usd_checks.check,)
     else:
-        from . import gltf_checks, khronos
+        from . import gltf_checks, khronos, vrm_checks
 
-        checks = (khronos.check, gltf_checks.check)
+        checks = (khronos.check, gltf_checks.check, vrm_checks.check)
     report = FileReport(shown(path))
     for check in checks:
         check(path, report)
