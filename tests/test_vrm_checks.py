@@ -12,23 +12,19 @@ from gazeexport.cli import main
 from gazeexport.validate import validate_file, validate_files, vrm_checks
 from gazeexport.validate.report import FileReport
 from gazeexport.validate.vrm_checks import SOURCE
-from helpers.avatars import build_avatar
 from helpers.glb_files import glb_of, read_glb
-from helpers.tools import bpy_importable, require
 
 
 @pytest.fixture(scope="module")
-def outputs(tmp_path_factory):
+def outputs(avatar_files, tmp_path_factory):
     """name -> path of the VRM 1.0 and 0.x test characters (vrm1.vrm, vrm0.vrm), what `sample` writes for them
     (.vrm and .vrma) and with `-o clip.vrma` (no character)."""
-    require(bpy_importable(), "bpy (Blender 4.5 as a Python module)")
     folder = tmp_path_factory.mktemp("vrm_checks")
     sample = ["sample", "--ocean", "HMLHL", "--duration", "3s"]
     for family in ("vrm1", "vrm0"):
-        character = build_avatar(family, folder / f"{family}.vrm")
-        assert main([*sample, "--rig", str(character), "-o", str(folder / f"{family}_gaze.vrm")]) == 0
+        assert main([*sample, "--rig", str(avatar_files[family]), "-o", str(folder / f"{family}_gaze.vrm")]) == 0
     assert main([*sample, "-o", str(folder / "clip.vrma")]) == 0
-    return {path.name: path for path in folder.glob("*.vrm*")}
+    return {path.name: path for path in folder.glob("*.vrm*")} | {f"{f}.vrm": avatar_files[f] for f in ("vrm1", "vrm0")}
 
 
 def errors(report) -> list[str]:

@@ -23,13 +23,13 @@ from pathlib import Path
 import numpy as np
 from msgspec import UNSET
 
+from gazeexport.formats import vrm_schema as vs
 from gazeexport.formats.accessors import AccessorReader
 from gazeexport.formats.gltf_files import buffer_data, read_gltf
 from gazeexport.formats.gltf_schema import Mesh, typed
 from gazeexport.formats.suffixes import VRMA, suffix
 from gazeexport.retarget.mapping import range_map_problem
 
-from . import vrm_schema as vs
 from .gltf_checks import guarded
 from .report import FileReport
 

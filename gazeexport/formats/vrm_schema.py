@@ -1,15 +1,16 @@
-"""The VRM extensions' JSON as their specifications' schemas state it (msgspec Structs), for ``validate``.
+"""The VRM extensions' JSON as their specifications' schemas state it (msgspec Structs).
 
-vrm-c/vrm-specification: ``VRMC_vrm`` 1.0 (specification/VRMC_vrm-1.0/schema), the VRM 0.x ``VRM``
-extension (specification/0.0/schema) and ``VRMC_vrm_animation`` 1.0. What a schema requires is
-required here, its enums are Literals and its bounds Meta bounds (but the lookAt range maps', which
-vrm_checks holds to the stricter rule retargeting applies), so reading a part with
-gazeexport.formats.gltf_schema.typed names the first thing it breaks. Each extension's root is
-``*Parts``: every part kept as plain JSON, and so is each entry of a map by name (human bones,
-expressions), so each is typed (and reported, with its path) on its own. Fields no
-check reads pass untyped. gltf_schema's own VRM structs type only what retargeting reads and
-tolerate the rest; these are the stricter reading of a checker. ``Host`` reads the glTF parts the
-extensions' indices point into.
+What ``validate`` checks (gazeexport.validate.vrm_checks) and ``plot`` reads of a .vrma
+(gazeexport.animation.vrma_clip), from vrm-c/vrm-specification: ``VRMC_vrm`` 1.0
+(specification/VRMC_vrm-1.0/schema), the VRM 0.x ``VRM`` extension (specification/0.0/schema) and
+``VRMC_vrm_animation`` 1.0. What a schema requires is required here, its enums are Literals and its
+bounds Meta bounds (but the lookAt range maps', which vrm_checks holds to the stricter rule
+retargeting applies), so reading a part with gazeexport.formats.gltf_schema.typed names the first
+thing it breaks. Each extension's root is ``*Parts``: every part kept as plain JSON, and so is each
+entry of a map by name (human bones, expressions), so each is typed (and reported, with its path)
+on its own. Fields nothing reads pass untyped. gltf_schema's own VRM structs type only what
+retargeting reads and tolerate the rest; these are the stricter reading of a checker. ``Host``
+reads the glTF parts the extensions' indices point into.
 """
 
 from __future__ import annotations
