@@ -335,7 +335,8 @@ def evaluate(data, chosen, output, windows, seed, epochs, folds, force) -> None:
 @click.option("-o", "--output", type=OutputFile(), required=True, help="The PNG to write.")
 @click.option("--force", is_flag=True, help="Replace the PNG if it exists.")
 def plot(source, output, force) -> None:
-    """A trace plot of a track CSV or of a .glb/.gltf gazeexport wrote: x, y, pupil over time, blinks shaded."""
+    """A trace plot of a track CSV or of a clip gazeexport wrote (.glb, .gltf, USD on the reference head; .vrma):
+    x, y, pupil over time, blinks shaded."""
     from gazeexport import jobs
 
     jobs.plot(source, output, force, click.echo)

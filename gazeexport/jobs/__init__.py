@@ -28,6 +28,7 @@ from gazeexport.formats.suffixes import (
     GLTF_CONTAINERS,
     TRACK_ONLY,
     USD,
+    VRMA,
     output_paths,
     suffix,
 )
@@ -412,40 +413,49 @@ def evaluate(data: Path, model: str | None, output: Path, force: bool, log: Log,
 
 
 def plot(source: Path, output: Path, force: bool, log: Log) -> list[Path]:
-    """A trace plot (PNG: x and y, pupil, blinks shaded) of a track CSV or of a .glb/.gltf clip
-    gazeexport wrote (gazeexport.animation.clip); the path written, never one of the files it reads."""
-    inputs = _plot_inputs(source)
+    """A trace plot (PNG: x and y, pupil, blinks shaded) of a track CSV or of a clip gazeexport wrote: a
+    .glb/.gltf or USD file on the reference head, or a .vrma (gazeexport.animation: clip, usd_clip, vrma_clip);
+    the path written, never one of the files it reads. A character's copy (``--rig``) is refused in one line."""
+    inputs, read = _plot_source(source)
     check_writable([output], force, inputs=inputs)
     if suffix(output) != ".png":
         raise InputError(f"a trace plot is a .png, not {shown(output.name)}")
-    written = write_files({output: _trace_png(_read_any(source), source.name)}, force, inputs=inputs)
+    trace = read()
+    if not isinstance(trace, GazeTrack):
+        log(f"{shown(source.name)}: a .vrma holds no pupil, so its pupil panel is empty")
+    written = write_files({output: _trace_png(trace, source.name)}, force, inputs=inputs)
     log(f"wrote {output}")
     return written
 
 
-def _plot_inputs(source: Path) -> tuple[Path, ...]:
-    """The files plot reads: the track CSV, or the glTF clip and the files its URIs name."""
-    if suffix(source) not in GLTF_CONTAINERS:
-        return (source,)
-    from gazeexport.formats.gltf_files import linked_paths, read_gltf
-
-    return (source, *linked_paths(source, read_gltf(source)[0]))
-
-
-def _read_any(source: Path) -> GazeTrack:
-    if suffix(source) in GLTF_CONTAINERS:
+def _plot_source(source: Path) -> tuple[tuple[Path, ...], Callable]:
+    """(the files plot reads: the track CSV, or the clip and the files it names; a function reading the trace)."""
+    kind = suffix(source)
+    if kind in GLTF_CONTAINERS or kind == VRMA:
         from gazeexport.animation.clip import read_clip
+        from gazeexport.animation.vrma_clip import read_vrma
+        from gazeexport.formats.gltf_files import linked_paths, read_gltf
 
-        return read_clip(source)
+        read = read_vrma if kind == VRMA else read_clip
+        return (source, *linked_paths(source, read_gltf(source)[0])), lambda: read(source)
+    if kind in USD:
+        from gazeexport.animation.usd_clip import read_usd_clip
+        from gazeexport.formats.usd import stage_files
+        from gazeexport.retarget.usd_asset import open_stage
+
+        stage = open_stage(source)
+        return (source, *stage_files(stage)), lambda: read_usd_clip(stage, source)
     from gazeexport.core.track import read_track_csv
 
-    return read_track_csv(source)
+    return (source,), lambda: read_track_csv(source)
 
 
-def _trace_png(track: GazeTrack, name: str) -> bytes:
+def _trace_png(track, name: str) -> bytes:
+    """The trace PNG of a GazeTrack or a .vrma's LookTrack (its pupil column NaN: an empty panel)."""
     try:
         from gan import figures
     except ImportError as error:
         raise missing_extra("plots need matplotlib", "plot", error) from None
-    frames = np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1)
+    pupil = track.pupil_mm if isinstance(track, GazeTrack) else np.full(len(track.time), np.nan)
+    frames = np.stack([track.x, track.y, pupil, track.blink], axis=1)
     return figures.traces({name: frames}, {name: track.time - track.time[0]})
