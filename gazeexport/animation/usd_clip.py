@@ -35,13 +35,16 @@ def read_usd_clip(stage: Usd.Stage, path: Path) -> GazeTrack:
     saying why, for any other stage."""
     try:
         return _track(stage)
-    except ValueError as error:
+    except (ValueError, TypeError) as error:  # TypeError: a blocked (None) time sample
         raise InputError(f"{shown(path)}: not a gaze clip plot can read back: {error}; {INSTEAD}") from None
 
 
 def _track(stage: Usd.Stage) -> GazeTrack:
     if UsdGeom.GetStageUpAxis(stage) != UsdGeom.Tokens.y:
         raise ValueError(f"the stage is {UsdGeom.GetStageUpAxis(stage)}-up, and the reference head Y-up")
+    rate = stage.GetTimeCodesPerSecond()
+    if not 0 < rate < float("inf"):
+        raise ValueError(f"its timeCodesPerSecond is {rate:g}")
     skeleton, animation = _played(stage)
     joints = [str(token) for token in animation.GetJointsAttr().Get() or ()]
     eyes = {eye: f"{HEAD}/{eye}" for eye in EYE_JOINTS}
@@ -64,7 +67,7 @@ def _track(stage: Usd.Stage) -> GazeTrack:
     if weights.shape != (len(codes), len(shapes)):
         raise ValueError(f"{animation.GetPath()}'s blendShapeWeights are not one per blend shape at every time code")
     return eyes_to_track(
-        np.asarray(codes, np.float64) / stage.GetTimeCodesPerSecond(),
+        np.asarray(codes, np.float64) / rate,
         {eye: rotations[:, joints.index(token)] for eye, token in eyes.items()},
         {name: weights[:, k] for k, name in enumerate(shapes)},
     )
