@@ -2,9 +2,11 @@
 .vrma read back, a character's copy refused in one line), and `sample --plot`."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given
 from matplotlib.image import imread
 
 from gazeexport.animation.clip import read_clip
@@ -12,7 +14,9 @@ from gazeexport.animation.usd_clip import read_usd_clip
 from gazeexport.animation.vrma_clip import read_vrma
 from gazeexport.cli import main
 from gazeexport.core.blink import blink_runs
+from gazeexport.core.errors import InputError
 from gazeexport.formats import glb
+from helpers.fuzz import CHANGES, mutate
 from helpers.glb_files import glb_of, read_glb
 from helpers.tracks import synthetic_track, write_track_csv
 
@@ -174,3 +178,16 @@ def test_turned_eyes_and_another_characters_usd_layer_are_refused(reference_clip
         status, _, err = run(capsys, "plot", str(tmp_path / name), "-o", str(tmp_path / "a.png"))
         assert status == 2 and words in err and err.count("\n") == 1, err
     assert not list(tmp_path.glob("*.png"))
+
+
+@pytest.mark.parametrize("name", ["ref.glb", "ref.vrma"])
+@given(changes=CHANGES)
+def test_a_mutated_clip_is_read_or_refused_in_one_line(reference_clips, tmp_path, name, changes):
+    document, blob = read_glb(reference_clips / name)
+    mutate([document], changes)
+    path = tmp_path / f"case{Path(name).suffix}"
+    path.write_bytes(glb_of(document, blob))
+    try:
+        (read_vrma if name.endswith(".vrma") else read_clip)(path)
+    except InputError as error:
+        assert str(error) and "\n" not in str(error)

@@ -6,12 +6,12 @@ from contextlib import contextmanager
 
 import pytest
 from hypothesis import given
-from hypothesis import strategies as st
 
 from gazeexport.cli import main
 from gazeexport.validate import validate_file, validate_files, vrm_checks
 from gazeexport.validate.report import FileReport
 from gazeexport.validate.vrm_checks import SOURCE
+from helpers.fuzz import CHANGES, mutate
 from helpers.glb_files import glb_of, read_glb
 
 
@@ -208,40 +208,15 @@ def unguarded(add, what):
     yield
 
 
-HOSTILE = st.one_of(
-    st.sampled_from([0, 1, 4, 5, 21, -1, 2**31, 1e38, 3e38, "", "x", "blink", [], {}, None, True]),
-    st.integers(-(2**40), 2**40),
-    st.floats(allow_nan=False, allow_infinity=False),
-    st.lists(st.integers(-2, 30), max_size=4),
-    st.dictionaries(st.sampled_from(["node", "index", "mesh", "weight", "bone", "inputMaxValue"]), st.integers(-2, 30)),
-)
-
-
-def _slots(value, found: list) -> list:
-    """Every (container, key) in a JSON value, depth first."""
-    items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
-    for key, item in items:
-        found.append((value, key))
-        _slots(item, found)
-    return found
-
-
 @pytest.mark.parametrize("name", ["vrm1_gaze.vrm", "vrm0_gaze.vrm", "clip.vrma"])
-@given(changes=st.lists(st.tuples(st.integers(0, 10**6), st.booleans(), HOSTILE), min_size=1, max_size=3))
+@given(changes=CHANGES)
 def test_hostile_extension_values_are_findings_never_a_crash(outputs, tmp_path, monkeypatch, name, changes):
     """Mutated VRM extensions (and, for the .vrma, its animation) are reported; the checks themselves never
     raise, even with the guard that turns a malformed part into a finding taken away."""
     monkeypatch.setattr(vrm_checks, "guarded", unguarded)
     document, blob = read_glb(outputs[name])
     document = copy.deepcopy(document)
-    roots = [document["extensions"], *document.get("animations", [])[:1]]
-    for pick, delete, value in changes:
-        slots = [slot for root in roots for slot in _slots(root, [])]
-        container, key = slots[pick % len(slots)]
-        if delete and isinstance(container, dict):
-            del container[key]
-        else:
-            container[key] = value
+    mutate([document["extensions"], *document.get("animations", [])[:1]], changes)
     path = tmp_path / f"case{outputs[name].suffix}"
     path.write_bytes(glb_of(document, blob))
     report = FileReport(str(path))
