@@ -255,43 +255,63 @@ def _gaze_mode(profile: Profile, ext: dict) -> tuple[str, dict[str, tuple[float,
             f"look shapes taken to turn the eyes {h:g} deg sideways and {v:g} deg up or down at weight 1, eyes kept "
             "within those angles",
         )
-    if profile.source == "vrm1":
-        look = ext.get("lookAt") or {}
-        by = "expressions" if look.get("type") == "expression" else "bones"
-        keys = {
+    layout = LOOK_AT_LAYOUTS[profile.source]
+    holder = ext.get(layout.holder) or {}
+    by = "expressions" if holder.get(layout.type_key) == layout.by_expressions else "bones"
+    default_out = 1.0 if by == "expressions" else 10.0
+    ranges = {
+        direction: (
+            _range_value(holder, key, layout.input_field, 90.0),
+            _range_value(holder, key, layout.output_field, default_out),
+        )
+        for direction, key in layout.maps.items()
+    }
+    unit = "" if by == "expressions" else " deg"
+    note = "the file's lookAt range maps " + ", ".join(f"{d} {i:g} deg -> {o:g}{unit}" for d, (i, o) in ranges.items())
+    return by, ranges, note
+
+
+@dataclass(frozen=True)
+class LookAtLayout:
+    """Where a VRM version keeps its lookAt: the object holding it, the key and value that say it turns
+    expressions (not bones), each direction's range-map key, and the map's input and output fields."""
+
+    holder: str
+    type_key: str
+    by_expressions: str
+    maps: dict[str, str]
+    input_field: str
+    output_field: str
+
+
+LOOK_AT_LAYOUTS = {
+    "vrm1": LookAtLayout(
+        "lookAt",
+        "type",
+        "expression",
+        {
             "inward": "rangeMapHorizontalInner",
             "outward": "rangeMapHorizontalOuter",
             "down": "rangeMapVerticalDown",
             "up": "rangeMapVerticalUp",
-        }
-        default_out = 1.0 if by == "expressions" else 10.0
-        ranges = {
-            d: (
-                _range_value(look, k, "inputMaxValue", 90.0),
-                _range_value(look, k, "outputScale", default_out),
-            )
-            for d, k in keys.items()
-        }
-    else:
-        first = ext.get("firstPerson") or {}
-        by = "expressions" if first.get("lookAtTypeName") == "BlendShape" else "bones"
-        keys = {
+        },
+        "inputMaxValue",
+        "outputScale",
+    ),
+    "vrm0": LookAtLayout(
+        "firstPerson",
+        "lookAtTypeName",
+        "BlendShape",
+        {
             "inward": "lookAtHorizontalInner",
             "outward": "lookAtHorizontalOuter",
             "down": "lookAtVerticalDown",
             "up": "lookAtVerticalUp",
-        }
-        default_out = 1.0 if by == "expressions" else 10.0
-        ranges = {
-            d: (
-                _range_value(first, k, "xRange", 90.0),
-                _range_value(first, k, "yRange", default_out),
-            )
-            for d, k in keys.items()
-        }
-    unit = "" if by == "expressions" else " deg"
-    note = "the file's lookAt range maps " + ", ".join(f"{d} {i:g} deg -> {o:g}{unit}" for d, (i, o) in ranges.items())
-    return by, ranges, note
+        },
+        "xRange",
+        "yRange",
+    ),
+}
 
 
 MAX_INPUT_DEG = 180.0  # a range map's input: degrees off straight ahead
