@@ -273,3 +273,17 @@ def test_an_interrupted_write_leaves_no_temporary_file(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         atomic.write_files({tmp_path / "a.glb": b"a", tmp_path / "b.glb": b"b"})
     assert files_in(tmp_path) == set()
+
+
+def test_output_names_near_the_limits_are_written_or_refused_in_one_line(tmp_path, track_csv, capsys):
+    """A 250-byte USD name is written (OpenUSD's own temporary name would not fit: the layer is saved under
+    a short one); a path over PATH_MAX is refused in one line, exit 2."""
+    for extension in ("usda", "usdc", "usdz"):
+        long_name = tmp_path / ("a" * 250 + f".{extension}")
+        assert main(["export", str(track_csv), "-o", str(long_name)]) == 0
+        assert long_name.stat().st_size > 0
+    capsys.readouterr()
+    deep = tmp_path / ("d/" * 2100) / "x.glb"
+    assert main(["export", str(track_csv), "-o", str(deep)]) == 2
+    err = capsys.readouterr().err
+    assert "is longer than 4095 bytes" in err and err.count("\n") == 1

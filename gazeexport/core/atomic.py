@@ -15,7 +15,7 @@ from pathlib import Path
 
 from .errors import InputError
 from .files import shown
-from .limits import MAX_NAME_BYTES
+from .limits import MAX_NAME_BYTES, MAX_PATH_BYTES
 
 _SPECIAL = {
     stat.S_IFIFO: "a FIFO",
@@ -110,6 +110,8 @@ def check_folder_writable(path: Path, force: bool, inputs: tuple[Path, ...] = ()
 def _check_name(path: Path) -> None:
     if len(os.fsencode(path.name)) > MAX_NAME_BYTES:
         raise InputError(f"output name {shown(path.name[:40])}... is longer than {MAX_NAME_BYTES} bytes")
+    if len(os.fsencode(os.path.abspath(path))) > MAX_PATH_BYTES:
+        raise InputError(f"output path {shown(str(path)[:40])}... is longer than {MAX_PATH_BYTES} bytes")
 
 
 def _check_parent(path: Path) -> None:

@@ -28,3 +28,6 @@ MAX_SEED = 2**63 - 1
 """Largest --seed: numpy's seeding takes any integer, but a longer one names no more clips."""
 MAX_NAME_BYTES = 255
 """A file name (one path component): what Linux, macOS and Windows file systems allow."""
+MAX_PATH_BYTES = 4095
+"""An output's whole path, made absolute: Linux's PATH_MAX (4096 with its terminating NUL); a longer one
+cannot be opened at all."""

@@ -155,9 +155,15 @@ def _fill_stage(stage: Usd.Stage, curves: Curves, rig: Rig, anim_only: bool) -> 
 def usd_bytes(path: Path, curves: Curves, rig: Rig, anim_only: bool = False) -> bytes:
     """The file's bytes for path's extension: .usda, .usdc, or .usdz (packaged by UsdUtils)."""
     suffix = path.suffix.lower()
+    layer_suffix = ".usdc" if suffix == ".usdz" else suffix
     with tempfile.TemporaryDirectory(prefix="gazeexport-usd-") as folder:
-        layer_path = Path(folder) / (path.with_suffix(".usdc" if suffix == ".usdz" else suffix).name)
-        stage = Usd.Stage.CreateNew(str(layer_path))
+        # saved under a short name: OpenUSD saves through a temporary file whose longer name an output name
+        # near the 255-byte limit would overflow; a .usdz's entry then takes the output's name
+        saved = Path(folder) / f"layer{layer_suffix}"
+        stage = Usd.Stage.CreateNew(str(saved))
         _fill_stage(stage, curves, rig, anim_only)
         stage.GetRootLayer().Save()
-        return usdz_bytes(layer_path, path.name) if suffix == ".usdz" else layer_path.read_bytes()
+        if suffix != ".usdz":
+            return saved.read_bytes()
+        entry = saved.rename(saved.with_name(path.with_suffix(layer_suffix).name))
+        return usdz_bytes(entry, "package.usdz")
