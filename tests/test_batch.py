@@ -415,3 +415,11 @@ def test_a_stop_removes_what_a_row_cut_short_wrote_unrecorded_but_never_older_fi
     os.utime(tmp_path / "out" / "old.glb", (since - 3600, since - 3600))  # a user's file from before the run
     remove_unrecorded(rows, {"kept": {"outputs": {"kept.glb": "digest"}}}, tmp_path / "out", since)
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["kept.glb", "old.glb"]
+
+
+def test_a_manifest_the_csv_module_refuses_is_one_line_with_its_line(tmp_path, capsys):
+    manifest = write(tmp_path, "name,ocean\nok,HMLHL\n" + "a" * 200_000 + ",HMLHL\n")
+    assert main(["batch", str(manifest), "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "line 3: field larger than field limit" in err and err.count("\n") == 1
+    assert not (tmp_path / "out").exists()

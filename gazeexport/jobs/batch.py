@@ -75,7 +75,7 @@ class Row:
 def read_manifest(path: Path) -> tuple[list[Row], dict[int, str]]:
     """The good rows and {line: reason} for the bad ones; InputError if the file itself is unusable."""
     text = read_regular(path, "manifest", MAX_MANIFEST_BYTES).decode("utf-8-sig", errors="replace")
-    lines = csv.reader(io.StringIO(text))
+    lines = _records(csv.reader(io.StringIO(text)), path)
     header = [column.strip().lower() for column in next(lines, [])]
     unknown = [column for column in header if column not in COLUMNS]
     if unknown or not {"name", "ocean"} <= set(header):
@@ -93,6 +93,19 @@ def read_manifest(path: Path) -> tuple[list[Row], dict[int, str]]:
         except InputError as error:
             bad[number] = str(error)
     return rows, bad
+
+
+def _records(reader, path: Path) -> Iterator[list[str]]:
+    """The CSV reader's records; InputError, with the line, where the csv module refuses the text (a field
+    over its 128 KiB limit, a NUL byte, a quote left open at the end)."""
+    while True:
+        try:
+            fields = next(reader)
+        except StopIteration:
+            return
+        except csv.Error as error:
+            raise InputError(f"manifest {shown(path)} line {reader.line_num}: {error}") from None
+        yield fields
 
 
 def _row(number: int, values: dict[str, str], folder: Path) -> Row:
