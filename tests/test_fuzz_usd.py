@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 import os
+import subprocess
+import sys
 from collections import Counter
 
 import numpy as np
@@ -190,3 +192,22 @@ def test_validate_reports_non_finite_time_samples(tmp_path, char_usda):
     assert errors == [
         "/Character/Gaze.rotations: 1 of 240 time samples are not finite (NaN or infinity), the first at time code 3"
     ]
+
+
+def test_campaign_skeleton_of_100000_joints_is_checked_in_one_pass(tmp_path, char_usda):
+    """The repeated joint is found in one pass: comparing every joint with every other took 8.8 s
+    for 20,000 joints, so 100,000 would take minutes; the child's timeout fails the test then."""
+    from pxr import Usd, UsdSkel
+
+    text, track = char_usda
+    (tmp_path / "char.usda").write_text(text)
+    stage = Usd.Stage.CreateNew(str(tmp_path / "many.usda"))
+    stage.GetRootLayer().subLayerPaths.append("char.usda")
+    joints = [*JOINTS, *(f"Head/J{i}" for i in range(100_000 - len(JOINTS) - 1)), "Head/J0"]
+    UsdSkel.Skeleton(stage.OverridePrim("/Character/Skeleton")).CreateJointsAttr(joints)
+    stage.GetRootLayer().Save()
+    out = tmp_path / "out.usda"
+    command = [sys.executable, "-m", "gazeexport", "export", str(track), "--rig", str(tmp_path / "many.usda")]
+    result = subprocess.run([*command, "-o", str(out)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
+    assert "names joint 'Head/J0' more than once" in result.stderr and not out.exists()

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -96,7 +97,7 @@ def _character(
     path: Path, stage: Usd.Stage, skeleton: UsdSkel.Skeleton, up, units: float
 ) -> tuple[UsdCharacter, Scene]:
     joints = [str(j) for j in skeleton.GetJointsAttr().Get() or []]
-    twice = sorted({joint for joint in joints if joints.count(joint) > 1})
+    twice = sorted(joint for joint, times in Counter(joints).items() if times > 1)  # one pass: skeletons are large
     if twice:
         raise InputError(
             f"{shown(path)}: skeleton {skeleton.GetPath()} names joint {twice[0]!r} more than once; each joint path "
