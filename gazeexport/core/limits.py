@@ -31,3 +31,10 @@ MAX_NAME_BYTES = 255
 MAX_PATH_BYTES = 4095
 """An output's whole path, made absolute: Linux's PATH_MAX (4096 with its terminating NUL); a longer one
 cannot be opened at all."""
+MAX_USD_NESTING = 1000
+"""Nesting of a USD layer (prims, variants, dictionaries, lists and tuples, counted together) and of the
+composed stage's prims: characters need a few dozen; OpenUSD's text parser and writers recurse per level
+(26.11's parser crashed between 40,000 and 60,000 levels on an 8 MiB stack)."""
+MAX_USD_ASSET_PATHS = 100_000
+"""Distinct asset paths a USD character reaches (layers, textures): real ones have hundreds; each is checked on
+disk, and the bound keeps a file of millions of distinct paths from filling memory."""
