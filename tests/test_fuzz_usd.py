@@ -20,6 +20,7 @@ from hypothesis import strategies as st
 
 from gazeexport.animation.animate import bake
 from gazeexport.cli import main
+from gazeexport.core.limits import MAX_USD_NESTING
 from gazeexport.core.track import GazeTrack
 from helpers.fuzz import outcome
 from helpers.tracks import write_synthetic, write_track_csv
@@ -211,3 +212,122 @@ def test_campaign_skeleton_of_100000_joints_is_checked_in_one_pass(tmp_path, cha
     result = subprocess.run([*command, "-o", str(out)], capture_output=True, text=True, timeout=120)
     assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
     assert "names joint 'Head/J0' more than once" in result.stderr and not out.exists()
+
+
+def _character_folder(tmp_path, text: str):
+    """tmp_path/char/char.usda (the reference head) and tmp_path/outside/x.usda, a layer outside its folder."""
+    (tmp_path / "char").mkdir()
+    (tmp_path / "char" / "char.usda").write_text(text)
+    (tmp_path / "outside").mkdir()
+    (tmp_path / "outside" / "x.usda").write_text("#usda 1.0\n")
+    return tmp_path / "char"
+
+
+def _over(path, metadata: str = "", body: str = "", sublayers: str = "@char.usda@"):
+    """A layer at ``path`` over char.usda: its sublayers, and an over of /Character with ``metadata`` and ``body``."""
+    path.write_text(
+        f'#usda 1.0\n(\n    subLayers = [{sublayers}]\n)\n\nover "Character" (\n{metadata}\n)\n{{\n{body}\n}}\n'
+    )
+    return path
+
+
+def _run(*arguments) -> subprocess.CompletedProcess:
+    """gazeexport in a child process, so a hang or a crash of OpenUSD fails the test instead of ending it."""
+    command = [sys.executable, "-m", "gazeexport", *map(str, arguments)]
+    return subprocess.run(command, capture_output=True, text=True, timeout=120)
+
+
+def _one_line(result: subprocess.CompletedProcess, words: str) -> None:
+    assert result.returncode == 2 and result.stderr.count("\n") == 1, (result.returncode, result.stderr)
+    assert result.stderr.startswith("gazeexport: error: ") and words in result.stderr, result.stderr
+
+
+@pytest.mark.parametrize("output", ["out.usda", "out.usdz", "flat.usdc"])
+def test_campaign_absolute_asset_path_is_refused_and_nothing_written(tmp_path, capsys, char_usda, output):
+    """``@/etc/passwd@`` in an attribute had a .usdz pack the machine's /etc/passwd."""
+    text, track = char_usda
+    rig = _over(_character_folder(tmp_path, text) / "secret.usda", body="    asset secret = @/etc/passwd@")
+    status = main(["export", str(track), "--rig", str(rig), "-o", str(tmp_path / output), "--flatten"])
+    err = capsys.readouterr().err
+    assert status == 2 and err.count("\n") == 1 and "asset path '/etc/passwd' is not a relative path" in err, err
+    assert not (tmp_path / output).exists()
+    assert main(["validate", str(rig)]) == 2 and "'/etc/passwd' is not a relative path" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "arc",
+    [
+        {"sublayers": "@char.usda@, @../outside/x.usda@"},
+        {"metadata": "    prepend references = @../outside/x.usda@"},
+        {"metadata": "    prepend payload = @../outside/x.usda@"},
+        {"metadata": "    prepend references = @link.usda@"},  # a link inside the folder, to a file outside
+    ],
+    ids=["sublayer", "reference", "payload", "symlink"],
+)
+def test_campaign_layer_outside_the_character_folder_is_refused(tmp_path, capsys, char_usda, arc):
+    """``--flatten`` had copied such a layer into the output."""
+    text, track = char_usda
+    folder = _character_folder(tmp_path, text)
+    (folder / "link.usda").symlink_to(tmp_path / "outside" / "x.usda")
+    rig = _over(folder / "rig.usda", **arc)
+    for output, extra in (("flat.usda", ["--flatten"]), ("layer.usda", [])):
+        status = main(["export", str(track), "--rig", str(rig), "-o", str(tmp_path / output), *extra])
+        err = capsys.readouterr().err
+        assert status == 2 and err.count("\n") == 1 and "points outside the USD character's folder" in err, err
+        assert not (tmp_path / output).exists()
+
+
+def test_campaign_fifo_sublayer_is_refused_at_once(tmp_path, char_usda):
+    """A sublayer that is a FIFO had OpenUSD wait on it for ever, in export and in validate."""
+    text, track = char_usda
+    folder = _character_folder(tmp_path, text)
+    os.mkfifo(folder / "fifo.usda")
+    rig = _over(folder / "rig.usda", sublayers="@char.usda@, @fifo.usda@")
+    _one_line(_run("export", track, "--rig", rig, "-o", tmp_path / "out.usda"), "is not a regular file (a pipe")
+    _one_line(_run("validate", rig), "is not a regular file (a pipe")
+    assert not (tmp_path / "out.usda").exists()
+
+
+def test_campaign_100000_deep_prims_are_refused_before_openusd_parses_them(tmp_path, char_usda):
+    """Prims nested 100,000 deep overflowed the stack of OpenUSD's text parser (a segmentation fault)."""
+    text, track = char_usda
+    deep = 'def "a" {\n' * 100_000 + "}\n" * 100_000
+    rig = _over(_character_folder(tmp_path, text) / "deep.usda", body=deep)
+    words = f"deep.usda: nested deeper than {MAX_USD_NESTING} levels (line "
+    _one_line(_run("export", track, "--rig", rig, "-o", tmp_path / "out.usda"), words)
+    _one_line(_run("sample", "--ocean", "HMLHL", "--duration", "1s", "--rig", rig, "-o", tmp_path / "s.usda"), words)
+    _one_line(_run("validate", rig), words)
+    assert not any(tmp_path.glob("*.usda"))
+
+
+def test_character_with_layers_and_a_texture_in_its_folder_still_exports_and_validates(tmp_path, capsys, char_usda):
+    """Relative sublayers, references, payloads and textures inside the folder (``..`` that stays in
+    it included) are read; the .usdz packs the texture; a layer written elsewhere validates with
+    --character."""
+    import zipfile
+
+    text, track = char_usda
+    folder = _character_folder(tmp_path, text)
+    (folder / "parts").mkdir()
+    (folder / "textures").mkdir()
+    (folder / "textures" / "skin.png").write_bytes(b"\x89PNG\r\n\x1a\n")
+    _over(folder / "parts" / "look.usda", body="    asset skin = @../textures/skin.png@", sublayers="")
+    (folder / "parts" / "prop.usda").write_text('#usda 1.0\n(\n    defaultPrim = "Prop"\n)\n\ndef Xform "Prop"\n{\n}\n')
+    rig = folder / "rig.usda"
+    rig.write_text(
+        '#usda 1.0\n(\n    defaultPrim = "Character"\n    metersPerUnit = 1\n    upAxis = "Y"\n'
+        "    subLayers = [@parts/look.usda@, @char.usda@]\n)\n\n"
+        'over "Character"\n{\n    def "Prop" (\n        prepend references = @./parts/prop.usda@\n'
+        "        prepend payload = @parts/prop.usda@\n    )\n    {\n    }\n}\n"
+    )
+    for output, extra in (("layer.usda", []), ("flat.usdc", ["--flatten"]), ("packed.usdz", [])):
+        assert main(["export", str(track), "--rig", str(rig), "-o", str(folder / output), *extra]) == 0, output
+    with zipfile.ZipFile(folder / "packed.usdz") as package:
+        assert [name.rsplit("/", 1)[-1] for name in package.namelist()][1:] == ["skin.png"]
+    (tmp_path / "out").mkdir()
+    assert main(["export", str(track), "--rig", str(rig), "-o", str(tmp_path / "out" / "elsewhere.usda")]) == 0
+    capsys.readouterr()
+    for path, extra in ((folder / "layer.usda", []), (tmp_path / "out" / "elsewhere.usda", ["--character", str(rig)])):
+        assert main(["validate", str(path), *extra]) == 0, capsys.readouterr()
+    assert main(["validate", str(tmp_path / "out" / "elsewhere.usda")]) == 2
+    assert "name the character with --character" in capsys.readouterr().err

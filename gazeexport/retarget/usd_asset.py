@@ -1,7 +1,8 @@
 """A user's UsdSkel character (.usd, .usda, .usdc, .usdz): read it, and write the gaze as a layer over it.
 
-Reading: the file is checked as a user's file first (a regular file within
-``MAX_ASSET_FILE_BYTES``; OpenUSD opens it by path), then the stage's Skeleton prims; each joint
+Reading: the file and every file it reaches are checked first (``formats.usd_files``: relative
+paths inside the character's folder, regular files within ``MAX_ASSET_FILE_BYTES``, layers nested
+within ``MAX_USD_NESTING``; OpenUSD opens them by path), then the stage's Skeleton prims; each joint
 is a Scene node with its rest transform (``restTransforms``, else derived from
 ``bindTransforms``) under a root node holding the Skeleton prim's own world transform; each
 mesh bound to the skeleton is a node whose targets are its ``skel:blendShapes``. The stage's up
@@ -21,7 +22,8 @@ code of either (USD interpolates between them exactly as it did before), so the 
 plays both; on the eye joints and the driven shapes the gaze wins.
 Time samples sit at the character's own timeCodesPerSecond (time code = seconds x that rate),
 so the sublayer is not rescaled. ``flatten`` (and any .usdz output) writes the composed
-stage as one self-contained layer instead.
+stage as one self-contained layer instead; what that layer reaches (the textures a .usdz packs)
+is checked against the character's folder again before it is written.
 """
 
 from __future__ import annotations
@@ -36,11 +38,11 @@ import numpy as np
 from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdSkel, Vt
 
 from gazeexport.core.errors import InputError
-from gazeexport.core.files import check_regular, shown
-from gazeexport.core.limits import MAX_ASSET_FILE_BYTES
+from gazeexport.core.files import shown
 from gazeexport.core.rotation import decompose
 from gazeexport.formats.suffixes import USD
 from gazeexport.formats.usd import set_time_samples, tf_reason, usdz_bytes
+from gazeexport.formats.usd_files import check_composed, check_dependencies, open_layers
 
 from .mapping import Character
 from .scene import Scene, SceneNode
@@ -62,15 +64,19 @@ class UsdCharacter:
 
 
 def open_stage(path: Path) -> Usd.Stage:
-    """The composed stage of a USD file; InputError when it is no regular file within the size limit,
+    """The composed stage of a USD file; InputError when it or a file it reaches breaks the rule of
+    ``formats.usd_files`` (checked before OpenUSD opens any), its prims nest too deep once composed,
     or OpenUSD cannot open it."""
-    check_regular(path, "USD file", MAX_ASSET_FILE_BYTES)
+    layers = open_layers(path, "USD character")  # held while the stage composes: no layer is read twice
     try:
         stage = Usd.Stage.Open(str(path))
     except Tf.ErrorException as error:
         raise InputError(f"{shown(path)}: OpenUSD cannot open it ({tf_reason(error)})") from None
+    finally:
+        del layers
     if stage is None:
         raise InputError(f"{shown(path)}: OpenUSD cannot open it")
+    check_composed(stage, shown(path))
     return stage
 
 
@@ -218,6 +224,7 @@ def _layer_files(
         if flatten or suffix == ".usdz":
             flat = Path(folder) / f"flat{'.usdc' if suffix in ('.usdz', '.usd') else suffix}"
             stage.Flatten().Export(str(flat))
+            check_dependencies(flat, character.path, shown(character.path))  # what packaging would copy
             layer_path = flat
         else:
             del stage  # else it recomposes, and warns, when the sublayer path turns relative to the output's folder

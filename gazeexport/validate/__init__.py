@@ -8,6 +8,7 @@ inherited from it, so the verdict is about what the export wrote.
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 from gazeexport.core.errors import InputError
@@ -22,14 +23,15 @@ def validate_files(paths: list[Path], character: Path | None = None) -> list[Fil
     """A report per file; ``character``: the file they were made for (checked once), whose own findings
     count as inherited (module docstring). InputError as validate_file's."""
     its_own = validate_file(character) if character is not None else None
-    reports = [validate_file(path) for path in paths]
+    reports = [validate_file(path, character) for path in paths]
     for report in reports if its_own is not None else ():
         report.inherit(its_own)
     return reports
 
 
-def validate_file(path: Path) -> FileReport:
-    """A report for one file; InputError if it is missing or of a format we cannot check."""
+def validate_file(path: Path, character: Path | None = None) -> FileReport:
+    """A report for one file; InputError if it is missing or of a format we cannot check, or a USD
+    file reaches a file outside its folder (or ``character``'s, the file it was made for)."""
     path = Path(path)
     check_regular(path, "file", MAX_ASSET_FILE_BYTES)
     if suffix(path) not in VALIDATED:
@@ -37,7 +39,7 @@ def validate_file(path: Path) -> FileReport:
     if suffix(path) in USD:
         from . import usd_checks  # OpenUSD only for USD files
 
-        checks = (usd_checks.check,)
+        checks = (partial(usd_checks.check, character=character),)
     else:
         from . import gltf_checks, khronos, vrm_checks
 

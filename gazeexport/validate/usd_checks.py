@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 from pxr import Gf, Tf, Usd, UsdGeom, UsdSkel, UsdValidation
 
-from gazeexport.core.files import check_regular
-from gazeexport.core.limits import MAX_ASSET_FILE_BYTES
+from gazeexport.core.files import shown
 from gazeexport.formats.usd import tf_reason
+from gazeexport.formats.usd_files import check_composed, open_layers
 
 from .report import FileReport
 
@@ -30,18 +30,24 @@ SOURCE = "gazeexport USD checks"
 _SEVERITY = {UsdValidation.ValidationErrorType.Error: "error", UsdValidation.ValidationErrorType.Warn: "warning"}
 
 
-def check(path: Path, report: FileReport) -> None:
-    """Add the findings of all USD checkers for one .usda/.usdc/.usdz file; InputError when it is
-    no regular file within MAX_ASSET_FILE_BYTES."""
-    check_regular(path, "USD file", MAX_ASSET_FILE_BYTES)
+def check(path: Path, report: FileReport, character: Path | None = None) -> None:
+    """Add the findings of all USD checkers for one .usda/.usdc/.usdz file; InputError when it or a
+    file it reaches breaks the rule of ``formats.usd_files`` (checked before OpenUSD opens any:
+    inside its folder, or ``character``'s, regular files within MAX_ASSET_FILE_BYTES, layers nested
+    within MAX_USD_NESTING), or its prims nest too deep once composed."""
+    hint = "" if character is not None else " (a layer over a character elsewhere: name the character with --character)"
+    layers = open_layers(path, "USD file", character, hint)  # held while the stage composes: no layer is read twice
     try:
         stage = Usd.Stage.Open(str(path))
     except Tf.ErrorException as error:
         report.add("error", SOURCE, f"OpenUSD cannot open the file: {tf_reason(error)}")
         return
+    finally:
+        del layers
     if stage is None:
         report.add("error", SOURCE, "OpenUSD cannot open the file")
         return
+    check_composed(stage, shown(path))
     for name, checker, argument in (
         ("OpenUSD validators", _openusd_validators, stage),
         ("usdchecker", _usdchecker, path),
