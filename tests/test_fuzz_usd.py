@@ -242,12 +242,12 @@ def _one_line(result: subprocess.CompletedProcess, words: str) -> None:
     assert result.stderr.startswith("gazeexport: error: ") and words in result.stderr, result.stderr
 
 
-@pytest.mark.parametrize("output", ["out.usda", "out.usdz", "flat.usdc"])
-def test_campaign_absolute_asset_path_is_refused_and_nothing_written(tmp_path, capsys, char_usda, output):
+@pytest.mark.parametrize("output, extra", [("out.usda", []), ("out.usdz", []), ("flat.usdc", ["--flatten"])])
+def test_campaign_absolute_asset_path_is_refused_and_nothing_written(tmp_path, capsys, char_usda, output, extra):
     """``@/etc/passwd@`` in an attribute had a .usdz pack the machine's /etc/passwd."""
     text, track = char_usda
     rig = _over(_character_folder(tmp_path, text) / "secret.usda", body="    asset secret = @/etc/passwd@")
-    status = main(["export", str(track), "--rig", str(rig), "-o", str(tmp_path / output), "--flatten"])
+    status = main(["export", str(track), "--rig", str(rig), "-o", str(tmp_path / output), *extra])
     err = capsys.readouterr().err
     assert status == 2 and err.count("\n") == 1 and "asset path '/etc/passwd' is not a relative path" in err, err
     assert not (tmp_path / output).exists()

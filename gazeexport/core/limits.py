@@ -36,5 +36,5 @@ MAX_USD_NESTING = 1000
 composed stage's prims: characters need a few dozen; OpenUSD's text parser and writers recurse per level
 (26.11's parser crashed between 40,000 and 60,000 levels on an 8 MiB stack)."""
 MAX_USD_ASSET_PATHS = 100_000
-"""Distinct asset paths a USD character reaches (layers, textures): real ones have hundreds; each is checked on
-disk, and the bound keeps a file of millions of distinct paths from filling memory."""
+"""Asset paths a USD character's layers name (layers, textures; each layer's distinct ones, summed): real
+ones have hundreds; each is checked on disk, and the bound keeps millions of paths from filling memory."""

@@ -54,8 +54,8 @@ def usd_relative(source: str, asset_path: str, what: str) -> str:
     named), a NUL byte or a name over MAX_NAME_BYTES."""
     if asset_path.startswith(("/", "\\")) or _SCHEME.match(asset_path):
         raise InputError(
-            f"{source}: {what} {asset_path!r} is not a relative path; only files beside the file (relative paths) are "
-            "read"
+            f"{source}: {what} {asset_path!r} is not a relative path; only relative paths inside the file's folder "
+            "are read"
         )
     if asset_path.startswith("`") or ":SDF_FORMAT_ARGS:" in asset_path:
         raise InputError(f"{source}: {what} {asset_path!r} is an expression or has file-format arguments; refused")
