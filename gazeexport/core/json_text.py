@@ -10,14 +10,26 @@ import numpy as np
 from .errors import InputError
 from .limits import MAX_JSON_BYTES, MAX_JSON_DEPTH
 
-_STRINGS = re.compile(rb'"(?:[^"\\]|\\.)*"')
+_STRINGS = re.compile(rb'"[^"\\]*(?:\\.[^"\\]*)*"')  # unrolled: no backtracking state per character
+
+
+DEPTH_CHUNK = 1 << 22  # bytes of JSON text whose nesting is summed at once: bounds the scan's memory
 
 
 def json_depth(data: bytes) -> int:
-    """How deeply arrays and objects nest in JSON text (0 for a bare value); strings are skipped."""
+    """How deeply arrays and objects nest in JSON text (0 for a bare value); strings are skipped. Memory: the
+    text without its strings, plus a few times ``DEPTH_CHUNK`` bytes, however large the text."""
     codes = np.frombuffer(_STRINGS.sub(b'""', data), np.uint8)
-    steps = np.isin(codes, (0x5B, 0x7B)).astype(np.int64) - np.isin(codes, (0x5D, 0x7D))
-    return int(np.cumsum(steps).max(initial=0))
+    depth = deepest = 0
+    for start in range(0, len(codes), DEPTH_CHUNK):
+        chunk = codes[start : start + DEPTH_CHUNK]
+        opened = (chunk == 0x5B) | (chunk == 0x7B)
+        closed = (chunk == 0x5D) | (chunk == 0x7D)
+        levels = np.cumsum(opened.view(np.int8) - closed.view(np.int8), dtype=np.int32)
+        if len(levels):
+            deepest = max(deepest, depth + int(levels.max()))
+            depth += int(levels[-1])
+    return deepest
 
 
 def _refuse_constant(name: str):
