@@ -59,10 +59,18 @@ def multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def transform_matrix(translation, rotation, scale=(1.0, 1.0, 1.0)) -> np.ndarray:
     """4x4 transform: scale, then rotate by the quaternion, then translate (glTF's TRS)."""
-    matrix = np.eye(4)
-    matrix[:3, :3] = quaternion_matrix(rotation) * np.asarray(scale, dtype=float)
-    matrix[:3, 3] = translation
-    return matrix
+    return transform_matrices([translation], [rotation], [scale])[0]
+
+
+def transform_matrices(translations, rotations, scales) -> np.ndarray:
+    """(N, 4, 4) transform_matrix of each row of (N, 3) translations, (N, 4) quaternions and (N, 3) scales."""
+    t, q = np.asarray(translations, dtype=float).reshape(-1, 3), np.asarray(rotations, dtype=float).reshape(-1, 4)
+    matrices = np.zeros((len(q), 4, 4))
+    matrices[:, :3, :3] = np.moveaxis(quaternion_matrix(q.T), (0, 1), (-2, -1))
+    matrices[:, :3, :3] *= np.asarray(scales, dtype=float).reshape(-1, 1, 3)
+    matrices[:, :3, 3] = t
+    matrices[:, 3, 3] = 1.0
+    return matrices
 
 
 def decompose(matrix: np.ndarray) -> tuple[tuple, tuple, tuple]:

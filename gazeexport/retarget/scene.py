@@ -8,11 +8,12 @@ unit quaternion x, y, z, w, scale) in the file's space (glTF: metres, +Y up).
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 
 from gazeexport.core.errors import InputError
-from gazeexport.core.rotation import transform_matrix
+from gazeexport.core.rotation import transform_matrices
 
 
 @dataclass(frozen=True)
@@ -55,20 +56,30 @@ class Scene:
     shapes: object | None = field(default=None, compare=False, repr=False)
 
     def world_matrices(self) -> np.ndarray:
-        """(N, 4, 4) rest-pose node-to-world transforms (column vectors)."""
+        """(N, 4, 4) rest-pose node-to-world transforms (column vectors), computed once per scene."""
+        return self._world
+
+    @cached_property
+    def _world(self) -> np.ndarray:
         count = len(self.nodes)
-        local = [transform_matrix(n.translation, n.rotation, n.scale) for n in self.nodes]
-        world: list[np.ndarray | None] = [None] * count
+        if not count:
+            return np.zeros((0, 4, 4))
+        local = transform_matrices(
+            [n.translation for n in self.nodes], [n.rotation for n in self.nodes], [n.scale for n in self.nodes]
+        )
+        world = np.empty_like(local)
+        placed = np.zeros(count, bool)
         for start in range(count):  # a loop, not recursion: a chain of nodes may be thousands deep
             chain = [start]
-            while world[chain[-1]] is None and self.nodes[chain[-1]].parent is not None:
+            while not placed[chain[-1]] and self.nodes[chain[-1]].parent is not None:
                 chain.append(self.nodes[chain[-1]].parent)
             above = None  # the top of the chain is a root or already placed (then it sets above)
             for index in reversed(chain):
-                if world[index] is None:
+                if not placed[index]:
                     world[index] = local[index] if above is None else above @ local[index]
+                    placed[index] = True
                 above = world[index]
-        return np.array(world) if count else np.zeros((0, 4, 4))
+        return world
 
     def is_candidate(self, index: int) -> bool:
         """Whether mapping may use node ``index``: one of the chosen character's, or any when none was chosen."""
@@ -80,7 +91,14 @@ class Scene:
 
     def find(self, name: str) -> list[int]:
         """Indices of the candidate nodes called ``name``."""
-        return [i for i, node in self.candidates() if node.name == name]
+        return self._by_name.get(name, [])
+
+    @cached_property
+    def _by_name(self) -> dict[str, list[int]]:
+        named: dict[str, list[int]] = {}
+        for i, node in self.candidates():
+            named.setdefault(node.name, []).append(i)
+        return named
 
     def ancestors(self, index: int) -> list[int]:
         """The node and its ancestors, nearest first."""
