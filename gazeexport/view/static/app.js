@@ -2,6 +2,8 @@
 // plays it on the head or the user's character with three.js, looping, with play/pause, a time
 // slider, the track's trace and the clip's downloads. The camera frames the eyes the clip turns,
 // from the side the face is on, and orbits and zooms (OrbitControls); "Whole body" frames it all.
+// An inset in the canvas's corner shows the eyes close up through a second camera, fixed to the
+// head (it follows the head, not the orbit), drawn by the same renderer (scissor and viewport).
 // Draco and meshopt characters load with the decoders shipped beside three.js. window.gazeexportView
 // is what the tests drive.
 import * as THREE from 'three';
@@ -16,6 +18,9 @@ const TRACE_COLOURS = { x: '#1f77b4', y: '#ff7f0e', pupil_mm: '#222' };
 const PUPIL_SCALE_MM = [1.5, 6]; // the trace's pupil axis: the default model's range (1.7-5.8 mm) fits
 const FACE_HALF_HEIGHT = 1.6; // the face view shows this many eye spacings above and below the eyes: brow to chin
 const EYE_SPACING_M = 0.063; // assumed where the clip turns fewer than two eyes
+// The eyes' close-up: WIDTH of the canvas's width, ASPECT wide, in the bottom-right corner MARGIN px in,
+// framed by a BORDER px white line; its camera (FOV degrees high) puts the eyes EYE_SHARE of its width apart.
+const INSET = { WIDTH: 0.3, ASPECT: 2, MARGIN: 8, BORDER: 2, FOV: 20, EYE_SHARE: 0.55 };
 
 const draco = new DRACOLoader().setDecoderPath('/static/vendor/three/examples/jsm/libs/draco/gltf/');
 const loader = new GLTFLoader().setDRACOLoader(draco).setMeshoptDecoder(MeshoptDecoder);
@@ -29,10 +34,11 @@ function animatedObjects(model, clip) {
   return eyes.length ? { eyes, meshes: [] } : { eyes: [], meshes: find(names('.morphTargetInfluences')) };
 }
 
-// Where the camera stands and what it looks at: the face (the eyes centred, seen along the character's
-// forward: perpendicular to the line between the eyes and to up, as the mapping takes it, on the side
-// the face is on, so a VRM 0.x character facing -Z is seen from the front) or the whole character.
-function framing(model, clip, whole) {
+// The face as the views see it: the points that stand for the eyes (the eyes' world positions, else
+// the moved meshes' centres), their middle (face), the character's forward (front: perpendicular to
+// the line between the eyes and to up, as the mapping takes it, on the side the face is on, so a VRM
+// 0.x character facing -Z is seen from the front), the eye spacing and the character's bounds.
+function faceOf(model, clip) {
   model.updateMatrixWorld(true);
   const box = new THREE.Box3().setFromObject(model, true);
   const centre = box.getCenter(new THREE.Vector3());
@@ -49,10 +55,43 @@ function framing(model, clip, whole) {
   front.normalize();
   if (front.dot(outward) < 0) front.negate();
   const spacing = eyes.length > 1 ? points[0].distanceTo(points[1]) : EYE_SPACING_M;
+  return { eyes, points, face, front, spacing, centre, size };
+}
+
+// Where the camera stands and what it looks at: the face (the eyes centred, seen along the
+// character's forward) or the whole character.
+function framing(model, clip, whole) {
+  const { face, front, spacing, centre, size } = faceOf(model, clip);
   const target = whole ? centre : face;
   const halfHeight = whole ? 0.6 * Math.max(size.x, size.y) : FACE_HALF_HEIGHT * Math.max(spacing, 1e-3);
   const distance = halfHeight / Math.tan(THREE.MathUtils.degToRad(15)) + (whole ? Math.max(size.x, size.z) / 2 : 0);
   return { target, position: target.clone().addScaledVector(front, distance), distance };
+}
+
+// The inset's camera, fitted to the eyes: it looks at their middle along the character's forward,
+// upright, from where the eyes are INSET.EYE_SHARE of its width apart. Returned with the node it is
+// fixed to (the eyes' nearest common ancestor, the head; the character where no eye turns) and its
+// pose in that node's frame, so that it follows the head and nothing else.
+function insetFraming(model, clip, camera) {
+  const { eyes, face, front, spacing } = faceOf(model, clip);
+  const halfWidth = Math.max(spacing, 1e-3) / (2 * INSET.EYE_SHARE);
+  const distance = halfWidth / INSET.ASPECT / Math.tan(THREE.MathUtils.degToRad(INSET.FOV / 2));
+  camera.fov = INSET.FOV;
+  camera.aspect = INSET.ASPECT;
+  camera.near = distance / 10;
+  camera.far = distance * 100;
+  camera.updateProjectionMatrix();
+  camera.up.set(0, 1, 0);
+  camera.position.copy(face).addScaledVector(front, distance);
+  camera.lookAt(face);
+  camera.updateMatrixWorld(true);
+  const ancestors = (node) => { const list = []; for (let n = node.parent; n; n = n.parent) list.push(n); return list; };
+  let anchor = model;
+  if (eyes.length) {
+    const others = eyes.slice(1).map(ancestors);
+    anchor = ancestors(eyes[0]).find((node) => others.every((list) => list.includes(node))) || model;
+  }
+  return { anchor, local: anchor.matrixWorld.clone().invert().multiply(camera.matrixWorld) };
 }
 
 class Panel {
@@ -93,6 +132,9 @@ class Panel {
     this.framingButton = node.querySelector('.framing');
     this.whole = false;
     this.framingButton.addEventListener('click', () => { this.whole = !this.whole; this.frameView(); });
+    this.insetCamera = new THREE.PerspectiveCamera(INSET.FOV, INSET.ASPECT, 0.01, 100);
+    this.insetToggle = node.querySelector('.inset');
+    this.inset = null; // {anchor, local} once a clip shows (insetFraming)
     this.playing = false;
   }
 
@@ -143,6 +185,8 @@ class Panel {
     this.slider.max = String(this.duration);
     this.slider.disabled = this.playButton.disabled = this.framingButton.disabled = false;
     this.frameView();
+    this.inset = insetFraming(this.model, this.clip, this.insetCamera);
+    this.insetToggle.disabled = false;
     const links = this.node.querySelector('.downloads');
     links.replaceChildren('Download: ');
     for (const [fmt, name] of Object.entries(result.files)) {
@@ -187,8 +231,46 @@ class Panel {
       this.slider.value = String(t);
       this.clock.textContent = `${t.toFixed(2)} s`;
     }
-    this.renderer.render(this.scene, this.camera);
+    this.draw(this.insetToggle.checked);
     this.drawTrace(t);
+  }
+
+  // The inset's rectangle in canvas pixels, from the bottom left as setViewport takes it.
+  insetRect() {
+    const { width, height } = this.renderer.domElement;
+    const w = Math.round(INSET.WIDTH * width);
+    const h = Math.round(w / INSET.ASPECT);
+    return { x: width - w - INSET.MARGIN, y: INSET.MARGIN, w, h };
+  }
+
+  // The inset's camera where the head now is: its pose in the head's frame, carried by the head.
+  placeInset() {
+    this.model.updateMatrixWorld(true);
+    const world = new THREE.Matrix4().multiplyMatrices(this.inset.anchor.matrixWorld, this.inset.local);
+    world.decompose(this.insetCamera.position, this.insetCamera.quaternion, new THREE.Vector3());
+    this.insetCamera.updateMatrixWorld(true);
+  }
+
+  // The main view over the whole canvas, then (with inset) the eyes' close-up in its corner.
+  draw(inset) {
+    const { renderer } = this;
+    const { width, height } = renderer.domElement;
+    renderer.setScissorTest(false);
+    renderer.setViewport(0, 0, width, height);
+    renderer.render(this.scene, this.camera);
+    if (!inset || !this.inset) return;
+    this.placeInset();
+    const { x, y, w, h } = this.insetRect();
+    const b = INSET.BORDER;
+    renderer.setScissorTest(true);
+    renderer.setScissor(x - b, y - b, w + 2 * b, h + 2 * b);
+    renderer.setClearColor(0xffffff, 1);
+    renderer.clear();
+    renderer.setScissor(x, y, w, h);
+    renderer.setViewport(x, y, w, h);
+    renderer.render(this.scene, this.insetCamera);
+    renderer.setScissorTest(false);
+    renderer.setViewport(0, 0, width, height);
   }
 
   // The trace is drawn once per clip (drawTraceOnce, into an offscreen canvas); each frame copies it
@@ -248,23 +330,73 @@ class Panel {
     return rotations;
   }
 
-  // The head canvas at ``time`` as 8-bit grey levels, every 2nd pixel of every 2nd row (for the tests).
+  // The head canvas at ``time`` as 8-bit grey levels, every 2nd pixel of every 2nd row (for the tests):
+  // the main view alone, drawn without the inset.
   pixels(time) {
     this.setPlaying(false);
     this.seek(time);
-    this.renderer.render(this.scene, this.camera);
+    this.draw(false);
+    return this.grey(0, 0, this.renderer.domElement.width, this.renderer.domElement.height, 2);
+  }
+
+  // The inset at ``time`` as 8-bit grey levels, every pixel, row by row from its top (for the tests).
+  insetPixels(time) {
+    this.setPlaying(false);
+    this.seek(time);
+    this.draw(true);
+    const { x, y, w, h } = this.insetRect();
+    return this.grey(x, this.renderer.domElement.height - y - h, w, h, 1);
+  }
+
+  // Grey levels of the canvas's w x h pixels from (left, top), every ``step``th of every ``step``th row.
+  grey(left, top, w, h, step) {
     const canvas = this.renderer.domElement;
     const grab = new OffscreenCanvas(canvas.width, canvas.height).getContext('2d');
     grab.drawImage(canvas, 0, 0);
-    const { data } = grab.getImageData(0, 0, canvas.width, canvas.height);
+    const { data } = grab.getImageData(left, top, w, h);
     const grey = [];
-    for (let y = 0; y < canvas.height; y += 2) {
-      for (let x = 0; x < canvas.width; x += 2) {
-        const i = 4 * (y * canvas.width + x);
+    for (let y = 0; y < h; y += step) {
+      for (let x = 0; x < w; x += step) {
+        const i = 4 * (y * w + x);
         grey.push(Math.round((data[i] + data[i + 1] + data[i + 2]) / 3));
       }
     }
     return grey;
+  }
+
+  // What the inset shows (for the tests): whether it is drawn, its rectangle (canvas pixels from the top
+  // left), its camera (projection and world-to-camera matrices, column-major, and world position), the
+  // eyes' world positions and where the camera puts them (NDC).
+  insetView() {
+    if (!this.inset) return null;
+    this.placeInset();
+    const { x, y, w, h } = this.insetRect();
+    const camera = this.insetCamera;
+    const eyes = faceOf(this.model, this.clip).points;
+    return {
+      shown: this.insetToggle.checked,
+      rect: [x, this.renderer.domElement.height - y - h, w, h],
+      projection: camera.projectionMatrix.toArray(),
+      view: camera.matrixWorldInverse.toArray(),
+      position: camera.position.toArray(),
+      eyes: eyes.map((p) => p.toArray()),
+      ndc: eyes.map((p) => p.clone().project(camera).toArray()),
+    };
+  }
+
+  // Turns the node the inset is fixed to (the head) by ``degrees`` about world up and moves it by
+  // ``offset`` (world metres), as an animated head would (for the tests).
+  moveHead(degrees, offset) {
+    const head = this.inset.anchor;
+    this.model.updateMatrixWorld(true);
+    const pivot = head.getWorldPosition(new THREE.Vector3());
+    const moved = new THREE.Matrix4().makeTranslation(pivot.clone().add(new THREE.Vector3(...offset)))
+      .multiply(new THREE.Matrix4().makeRotationY(THREE.MathUtils.degToRad(degrees)))
+      .multiply(new THREE.Matrix4().makeTranslation(pivot.clone().negate()))
+      .multiply(head.matrixWorld);
+    const local = head.parent ? head.parent.matrixWorld.clone().invert().multiply(moved) : moved;
+    local.decompose(head.position, head.quaternion, head.scale);
+    this.model.updateMatrixWorld(true);
   }
 }
 
@@ -285,6 +417,9 @@ window.gazeexportView = {
   generate: (name, query) => panels[name].generate({ ...panels[name].query(), ...query }),
   eyeRotations: (name, time) => panels[name].eyeRotations(time),
   pixels: (name, time) => panels[name].pixels(time),
+  insetPixels: (name, time) => panels[name].insetPixels(time),
+  insetView: (name) => panels[name].insetView(),
+  moveHead: (name, degrees, offset) => panels[name].moveHead(degrees, offset),
   message: (name) => ({ text: panels[name].message.textContent, error: panels[name].message.classList.contains('error') }),
   playing: (name) => panels[name].playing,
   now: (name) => panels[name].now(),
