@@ -18,6 +18,7 @@ from gazeexport.cli import main
 from gazeexport.core.track import GazeTrack
 from gazeexport.jobs import CharacterChoice
 from gazeexport.view.server import MAX_VIEW_S, make_server
+from helpers.avatars import angle_deg as angle_between
 from helpers.tools import CLIENTS, REPO, chromium_available, require
 from rigs import load_rig
 
@@ -236,15 +237,36 @@ def gaze_keys(data: bytes) -> dict[str, np.ndarray]:
     return keys
 
 
+PAGE_PLAN = {
+    "query": {"ocean": "HMLHL", "seed": "2", "duration": "4", "model": "events"},
+    "times": PAGE_TIMES,
+    "moveHead": [30, [0.05, 0.02, -0.03]],  # then the head turns 30 deg about up and moves 6 cm
+}
+
+
+@pytest.fixture(scope="module")
+def page_report():
+    """rig file (None: the reference head) -> (what view_character_probe.mjs reports after driving the page
+    through PAGE_PLAN, the bytes of the clip the page loaded); each page is driven once per module."""
+    done = {}
+
+    def report(rig: Path | None) -> tuple[dict, bytes]:
+        require(chromium_available(), "node, Debian's chromium and npm packages three + playwright-core")
+        if rig not in done:
+            with serving(CharacterChoice(rig=str(rig)) if rig else CharacterChoice()) as (_, url):
+                seen = drive_page("view_character_probe.mjs", url, PAGE_PLAN)
+                assert seen["errors"] == [] and seen["result"], seen["message"]
+                status, data = get(f"{url}api/clip/{seen['result']['id']}.{seen['result']['play']}")
+            assert status == 200
+            done[rig] = seen, data
+        return done[rig]
+
+    return report
+
+
 @pytest.mark.parametrize("family", PAGE_FAMILIES)
-def test_the_page_frames_and_plays_each_familys_eyes(family, page_characters, tmp_path):
-    require(chromium_available(), "node, Debian's chromium and npm packages three + playwright-core")
-    with serving(CharacterChoice(rig=str(page_characters[family]))) as (_, url):
-        plan = {"query": {"ocean": "HMLHL", "seed": "2", "duration": "4", "model": "events"}, "times": PAGE_TIMES}
-        report = drive_page("view_character_probe.mjs", url, plan)
-        assert report["errors"] == [] and report["result"], report["message"]
-        status, data = get(f"{url}api/clip/{report['result']['id']}.avatar")
-    assert status == 200
+def test_the_page_frames_and_plays_each_familys_eyes(family, page_characters, page_report):
+    report, data = page_report(page_characters[family])
     keys = gaze_keys(data)
     assert len(keys) == 2  # both eyes turn, as the file says at each key
     for time, seen in zip(PAGE_TIMES, report["rotations"]):
@@ -254,3 +276,56 @@ def test_the_page_frames_and_plays_each_familys_eyes(family, page_characters, tm
     changed = [int(np.sum(np.abs(later - pixels[0]) > 8)) for later in pixels[1:]]
     # the face fills the view, so the turning eyes change pixels (seen from behind, or as specks, they did not)
     assert min(changed) >= 20, (family, changed)
+
+
+def eyeball_centres(family: str, avatar_files) -> tuple[np.ndarray, float, np.ndarray]:
+    """(2, 3) rest world centres of the eyeballs, their radius and the character's forward, from the rig or
+    the avatar builder's truth (Draco and meshopt: the Ready Player Me avatar they compress)."""
+    if family == "reference":
+        from rigs.reference_head import EYE_RADIUS
+
+        rig = load_rig("reference")
+        centres = np.array([rig.joint_position(eye) for eye in ("LeftEye", "RightEye")])
+        return centres, EYE_RADIUS, np.array([0.0, 0.0, 1.0])  # the reference head faces +Z
+    from helpers.avatars import truth_of
+
+    truth = truth_of(avatar_files["readyplayerme" if family in ("draco", "meshopt") else family])
+    centres = np.array([truth["eyes"][side]["centre"] for side in ("left", "right")])
+    return centres, truth["eyes"]["left"]["radius"], np.array(truth["forward"])
+
+
+def to_ndc(view: dict, points: np.ndarray) -> np.ndarray:
+    """``points`` (n, 3, world) through the inset camera's matrices (column-major) to NDC (n, 3)."""
+    matrix = np.reshape(view["projection"], (4, 4), order="F") @ np.reshape(view["view"], (4, 4), order="F")
+    clip = np.c_[points, np.ones(len(points))] @ matrix.T
+    return clip[:, :3] / clip[:, 3:]
+
+
+@pytest.mark.parametrize("family", ("reference", *PAGE_FAMILIES))
+def test_the_inset_shows_each_familys_eyes_close_up(family, page_report, request):
+    rig = None if family == "reference" else request.getfixturevalue("page_characters")[family]
+    report, _ = page_report(rig)
+    inset = report["inset"]
+    left, top, width, height = inset["rect"]
+    assert inset["shown"] and 0 <= left and left + width <= 440 and 0 <= top and top + height <= 380  # in the canvas
+    assert 0.2 <= width / 440 <= 0.35  # about a quarter of the panel
+    centres, radius, forward = eyeball_centres(family, request.getfixturevalue("avatar_files") if rig else None)
+    assert np.abs(np.array(inset["eyes"]) - centres).max() < 1e-3  # the page's eyes are the eyeballs' centres
+    view = np.reshape(inset["view"], (4, 4), order="F")
+    looking = -view[2, :3]  # the camera's -Z, in world axes
+    assert angle_between(looking, -forward) < 5  # it looks at the face from the front
+    assert np.dot(np.array(inset["position"]) - centres.mean(axis=0), forward) > 0
+    ndc = to_ndc(inset, centres)
+    assert np.all(np.abs(ndc) < 1), (family, ndc)  # both eyes in view, between near and far
+    right, up = view[0, :3], view[1, :3]  # the camera's axes: each eyeball whole inside the inset too
+    rims = np.concatenate([to_ndc(inset, centres + radius * d) for d in (right, -right, up, -up)])
+    assert np.all(np.abs(rims[:, :2]) < 1), (family, rims)
+    span = abs(ndc[0, 0] - ndc[1, 0]) / 2  # of the inset's width (NDC -1 to 1)
+    assert span >= 0.3, (family, span)
+    moved = report["movedInset"]  # the head turned 30 deg and moved: the inset follows it, not the world
+    assert np.linalg.norm(np.array(moved["eyes"]) - inset["eyes"], axis=1).min() > 0.02
+    assert np.abs(np.array(moved["ndc"]) - ndc).max() < 1e-3, (family, moved["ndc"], ndc)
+    pixels = np.array(report["insetPixels"], float)
+    assert pixels.shape == (len(PAGE_TIMES), width * height)
+    changed = [int(np.sum(np.abs(later - pixels[0]) > 8)) for later in pixels[1:]]
+    assert min(changed) >= 80, (family, changed)  # the eyes turn (and blink) at readable size
