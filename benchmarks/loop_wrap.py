@@ -11,7 +11,7 @@ import argparse
 
 import numpy as np
 
-from gan.labels import joint_class, parse_code
+from gan.data.labels import joint_class, parse_code
 from gan.sampling import SHIPPED, load_model, sample
 from gazeexport.core.gaze import device_to_angles
 

@@ -2,7 +2,7 @@
 
 Usage: python benchmarks/personality_effects.py [--data DIR] [--models DIR] [--seed 0] [--boot 2000]
 
-Per participant of the data (gan.data's 5 s windows every 5 s, losses up to 0.2 s bridged, in the animation
+Per participant of the data (gan.data.windows' 5 s windows every 5 s, losses up to 0.2 s bridged, in the animation
 view) and per synthetic "participant" (60 s clips of that participant's code from MODELDIR/joint, as
 benchmarks/strong_realism.py makes them, read as the .glb plays them), one value per measure: blinks per
 minute, the median over windows of the mean blink duration (windows with a blink), of the mean fixation
@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 from strong_realism import WINDOW, synthetic
 
-from gan import rich_features
-from gan.data import load_recordings, make_windows
-from gan.labels import TRAITS
+from gan.data.labels import TRAITS
+from gan.data.windows import load_recordings, make_windows
+from gan.evaluation import rich_features
 from gan.sampling import SHIPPED, load_model
 from gazeexport.core.rates import RATE_HZ
 

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gan.labels import BIN_LETTERS, TRAITS, class_bins
+from gan.data.labels import BIN_LETTERS, TRAITS, class_bins
+from gan.data.stats import window_stats
 from gan.sampling import SHIPPED, load_model, sample_windows
-from gan.stats import window_stats
 from gazeexport.core.filter import filter_gaze
 from gazeexport.core.gaze import angles_to_directions, device_to_angles
 

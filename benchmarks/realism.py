@@ -1,12 +1,12 @@
-"""Realism of synthetic windows as a viewer sees them: gan.realism, real vs each source and the baseline.
+"""Realism of synthetic windows as a viewer sees them: gan.evaluation.realism, real vs each source and the baseline.
 
 Usage: python benchmarks/realism.py [--data DIR] [--source NAME=MODELDIR ...]
                                     [--windows 600] [--seed 0]
-Real windows: gan.data's blink-aware windows of every usable participant. Sources: each ``--source
+Real windows: gan.data.windows' blink-aware windows of every usable participant. Sources: each ``--source
 NAME=MODELDIR`` (repeatable; default: the shipped sets, ``events`` and ``paper``) loads MODELDIR/joint with
 gan.sampling.load_model
 and samples ``--windows`` windows with gan.sampling.sample_windows, their labels the joint classes of
-real windows drawn at random (so the bins follow the data's mix). The baseline: gan.baseline fitted to
+real windows drawn at random (so the bins follow the data's mix). The baseline: gan.evaluation.baseline fitted to
 the real windows, ``--windows`` windows, each given the bins of a random real window (a source without
 personality, compared with every bin). All measures are taken on gan.realism.animation_view.
 Printed as markdown: the realism measures; the boosted two-sample accuracy per source against the real
@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gan import baseline
-from gan.data import labels_for, load_recordings, make_windows
-from gan.realism_report import compare, markdown, well_tracked_reference
+from gan.data.windows import labels_for, load_recordings, make_windows
+from gan.evaluation import baseline
+from gan.evaluation.realism_report import compare, markdown, well_tracked_reference
 from gan.sampling import SHIPPED_SETS, load_model, sample_windows
 
 REPO = Path(__file__).resolve().parents[1]

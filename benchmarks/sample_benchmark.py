@@ -101,7 +101,7 @@ def main() -> None:
     try:
         import torch
 
-        from gan.models import Generator
+        from gan.paper.models import Generator
     except ImportError:
         print(f"1000 windows: numpy {numpy_s:.2f} s (torch not installed)")
         return

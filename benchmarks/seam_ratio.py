@@ -8,10 +8,10 @@ For each full OCEAN code (default: a spread of codes, HMLHL first) the joint mod
 import argparse
 from pathlib import Path
 
-from gan.generate import generate_channels
-from gan.labels import joint_class, parse_code
+from gan.data.labels import joint_class, parse_code
+from gan.data.stats import seam_ratio
+from gan.paper.generate import generate_channels
 from gan.sampling import SHIPPED_SETS, load_model
-from gan.stats import seam_ratio
 
 CODES = ["HMLHL", "MHMLM", "LLLLL", "MMMMM", "HHHHH", "LHLHL", "HLHLH"]
 

@@ -1,9 +1,10 @@
-"""Whether a joint model's windows of one class share a trajectory: gan.metrics.mean_curve_movement per class.
+"""Whether a joint model's windows of one class share a trajectory: mean_curve_movement per class
+(gan.evaluation.metrics).
 
 Usage: python benchmarks/shared_trajectory.py [--models gan/weights] [--windows 2000] [--seed 0]
 For each class label below (HMLHL, LLLLL and three others spread over the codes), generates
 ``--windows`` windows of the joint model in ``--models``, keeps the 120 frames that sampling
-uses (gan.generate.MARGIN on each side dropped) and prints the standard deviation over those
+uses (gan.paper.generate.MARGIN on each side dropped) and prints the standard deviation over those
 frames of the mean over the windows, in the generator's channel units (x, y and pupil in
 [-1, 1]); then the mean over the classes. Windows that start at arbitrary times, as real ones
 do, have a flat mean curve; a generator that gives a class a fixed trajectory moves it.
@@ -14,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gan.generate import MARGIN
-from gan.labels import BIN_LETTERS, class_bins
-from gan.metrics import mean_curve_movement
+from gan.data.labels import BIN_LETTERS, class_bins
+from gan.evaluation.metrics import mean_curve_movement
+from gan.paper.generate import MARGIN
 from gan.sampling import SHIPPED_SETS, load_model
 
 LABELS = (195, 0, 121, 242, 60)  # HMLHL, LLLLL, MMMMM, HHHHH, LHLHL

@@ -3,9 +3,9 @@
 Usage: python benchmarks/strong_realism.py [--data DIR] [--source NAME=MODELDIR ...] [--seed 0]
                                           [--cnn NAME ...] [--no-played]
 
-References (gan.data, 5 s windows every 5 s, in the animation view):
+References (gan.data.windows, 5 s windows every 5 s, in the animation view):
 - ``well-tracked``: windows with no tracker loss at all (only the data's 50-500 ms blinks bridged);
-- ``bridged``: gan.data's training windows (losses up to 0.2 s bridged by interpolation).
+- ``bridged``: gan.data.windows' training windows (losses up to 0.2 s bridged by interpolation).
 Sources: each ``--source NAME=MODELDIR`` (default: the shipped ``events`` and ``paper`` sets) samples,
 for every participant of the bridged reference, 60 s clips of that participant's code from
 MODELDIR/joint (as many as cover the participant's windows), cut into 5 s windows that carry the
@@ -13,8 +13,8 @@ participant's id as their group. ``NAME played`` is the same clips exported to .
 writes them (the paper model's tracks through the animation's clean-up filter, the event model's as they
 are) and read back with gazeexport.animation.clip, so the synthetic side is also measured on what the file plays.
 
-Printed as markdown: the medians of gan.rich_features.TABLE and the pupil pulses per minute for every
-set; per reference, the boosted-tree and CNN two-sample accuracies (gan.two_sample, 5 participant folds)
+Printed as markdown: the medians of gan.evaluation.rich_features.TABLE and the pupil pulses per minute for every
+set; per reference, the boosted-tree and CNN two-sample accuracies (gan.evaluation.two_sample, 5 participant folds)
 with the real-vs-real control beside them, and the two references against each other; the ten most
 important features of the boosted test of each source against each reference, with the real and
 synthetic medians. CNN tests run for the sources named by ``--cnn`` (default: the first source, played).
@@ -28,9 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gan import rich_features, two_sample
-from gan.data import WELL_TRACKED, load_recordings, make_windows
-from gan.labels import joint_class
+from gan.data.labels import joint_class
+from gan.data.windows import WELL_TRACKED, load_recordings, make_windows
+from gan.evaluation import rich_features, two_sample
 from gan.sampling import SHIPPED_SETS, load_model, sample
 from gazeexport.animation.animate import animate
 from gazeexport.animation.clip import read_clip

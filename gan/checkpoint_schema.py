@@ -17,14 +17,10 @@ from msgspec import Meta, Struct
 
 from gazeexport.core.errors import InputError
 
-from .blinks import MAX_BLINK_FRAMES, MAX_RATE_PER_MIN, SHAPE_RANGE
-from .generate import MARGIN, OVERLAP
-from .labels import JOINT_CLASSES, TRAITS
-
-Count = Annotated[int, Meta(ge=0, le=2**53)]
-"""A tally that numpy turns into a float exactly."""
-TensorShapes = dict[str, list[Count]]
-"""The metadata's list of tensors: name -> shape."""
+from .common.blinks import MAX_BLINK_FRAMES, MAX_RATE_PER_MIN, SHAPE_RANGE
+from .common.checkpoint import Count
+from .data.labels import JOINT_CLASSES, TRAITS
+from .paper.generate import MARGIN, OVERLAP
 
 
 def _real(**bounds) -> type:
@@ -54,8 +50,8 @@ class EventMDNArchitecture(_Architecture, tag_field="model", tag="event-mdn"):
     order: _size(64)  # events of context
     components: _size(1024)  # mixture components
     hidden: _size(4096)
-    landing_temperature: _reals(0.01, 10.0, 2, 2) | None = None  # x, y (gan.event_calibration); absent: 1, 1
-    # (1 + 3 traits) x, y terms (gan.event_calibration.calibrate_levels); absent: none
+    landing_temperature: _reals(0.01, 10.0, 2, 2) | None = None  # x, y (gan.events.calibration); absent: 1, 1
+    # (1 + 3 traits) x, y terms (gan.events.calibration.calibrate_levels); absent: none
     landing_level_offset: Annotated[list[_reals(-1.0, 1.0, 2, 2)], Meta(min_length=4, max_length=16)] | None = None
 
     def __post_init__(self) -> None:
@@ -81,7 +77,7 @@ class PaperArchitecture(_Architecture, tag_field="model", tag="durupinar-cgan-1d
 
 
 class Blinks(Struct):
-    """gan.blinks' renewal model: joint models give ``log_rate``, trait models ``rate_per_bin``."""
+    """gan.common.blinks' renewal model: joint models give ``log_rate``, trait models ``rate_per_bin``."""
 
     interval_shape: _real(ge=SHAPE_RANGE[0], le=SHAPE_RANGE[1])  # gamma shape; 1 / shape sizes the draw
     durations_frames: Annotated[list[Count], Meta(min_length=1, max_length=MAX_BLINK_FRAMES + 1)]  # histogram
@@ -227,11 +223,3 @@ def check_model(meta: dict, what: str) -> Checkpoint:
         return msgspec.convert(meta, Checkpoint)
     except msgspec.ValidationError as error:
         raise _invalid(what, error) from None
-
-
-def tensor_shapes(listed, what: str) -> TensorShapes:
-    """The metadata's tensor list (name -> shape); InputError naming ``what`` when it is not one."""
-    try:
-        return msgspec.convert(listed, TensorShapes)
-    except msgspec.ValidationError as error:
-        raise _invalid(f"{what}: tensors", error) from None

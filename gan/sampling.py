@@ -2,11 +2,11 @@
 
 Two kinds of checkpoint, told apart by their metadata's architecture:
 - ``event-mdn`` and ``event-cgan`` (``gan/weights/events``, the default, holds the one that
-  measured best): an event model (gan.event_mdn, gan.event_gan) makes fixation events, the
-  physiological renderer (gan.render) the frames;
+  measured best): an event model (gan.events.mdn, gan.events.cgan) makes fixation events, the
+  physiological renderer (gan.events.render) the frames;
 - ``durupinar-cgan-1d`` (``--model paper``, ``gan/weights/paper``): the seed paper's dense
-  cGAN, gaze and pupil from its generator windows stitched seamlessly (gan.generate).
-Blinks come from the checkpoint's blink model (gan.blinks) in both. Each set holds ``joint``
+  cGAN, gaze and pupil from its generator windows stitched seamlessly (gan.paper.generate).
+Blinks come from the checkpoint's blink model (gan.common.blinks) in both. Each set holds ``joint``
 and one model per trait (``O`` ... ``N``). Tracks are at the data's 60 Hz; durations above
 ``MAX_TRACK_S`` (gazeexport.core.limits: what can be animated) are refused (memory and time grow
 linearly: split longer clips).
@@ -26,49 +26,19 @@ from gazeexport.core.limits import MAX_TRACK_S
 from gazeexport.core.rates import RATE_HZ
 from gazeexport.core.track import GazeTrack
 
-from . import blinks, event_sampling
-from .checkpoint import load_checkpoint
 from .checkpoint_schema import check_model
-from .event_sampling import NumpyEventGenerator, NumpyEventMDN
-from .generate import NumpyGenerator, generate_channels
-from .labels import Condition, choose_condition, parse_code
-from .normaliser import Normaliser
+from .common import blinks
+from .common.checkpoint import Model, load_checkpoint
+from .data.labels import Condition, choose_condition, parse_code
+from .events import sampling as event_sampling
+from .events.sampling import NumpyEventGenerator, NumpyEventMDN
+from .paper.generate import NumpyGenerator, generate_channels
+from .paper.normaliser import Normaliser
 
 WEIGHTS = Path(__file__).with_name("weights")
 SHIPPED_SETS = {"events": WEIGHTS / "events", "paper": WEIGHTS / "paper"}
 SHIPPED = SHIPPED_SETS["events"]
 EVENT_MODELS = {"event-mdn": NumpyEventMDN, "event-cgan": NumpyEventGenerator}  # architecture.model -> numpy class
-# architecture.model -> how logs name the kind of network
-FAMILIES = {"event-mdn": "event MDN", "event-cgan": "event GAN", "durupinar-cgan-1d": "paper cGAN"}
-
-
-@dataclass(frozen=True)
-class Model:
-    name: str  # "joint" or a trait letter
-    generator: NumpyGenerator | NumpyEventGenerator | NumpyEventMDN
-    normaliser: Normaliser | None  # the paper model's channel scale (None for the event model)
-    meta: dict
-
-    @property
-    def is_event_model(self) -> bool:
-        return self.meta["architecture"]["model"] in EVENT_MODELS
-
-    @property
-    def family(self) -> str:
-        """The kind of network, as a log line names it: "event MDN" (the default), "event GAN" or "paper cGAN"."""
-        kind = self.meta["architecture"]["model"]
-        return FAMILIES.get(kind, kind)
-
-    @property
-    def tracks_are_clean(self) -> bool:
-        """Whether the model's tracks are already what a viewer sees (the event model renders them so: no
-        tracker spikes, its fitted drift), so an export animates them as they are; the paper model's tracks
-        jitter like a tracker's and get the animation's saccade-preserving clean-up."""
-        return self.is_event_model
-
-    @property
-    def class_windows(self) -> dict[int, int]:
-        return {int(k): v for k, v in self.meta["data"]["class_windows"].items()}
 
 
 def model_path(choice: str | Path | None, default: str = "events") -> Path:
@@ -145,7 +115,7 @@ def unseen_note(model: Model, label: int, code: str) -> str | None:
 def sample_code(
     code: str, duration_s: float, seed: int, model: str | Path | None = None, loop: bool = False
 ) -> Sampled:
-    """A duration_s track for an OCEAN code (gan.labels: five of L/M/H/?), from ``model`` (a shipped
+    """A duration_s track for an OCEAN code (gan.data.labels: five of L/M/H/?), from ``model`` (a shipped
     set's name, default ``events``, a checkpoint folder or one checkpoint); the same seed gives the
     same track. What gazeexport sample writes."""
     bins = parse_code(code)

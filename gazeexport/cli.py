@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from gan.labels import TRAITS
+from gan.data.labels import TRAITS
 from gazeexport import __version__
 from gazeexport.core.errors import InputError
 from gazeexport.core.limits import MAX_TRACK_S

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from gan import baseline
-from gan.data import load_recordings, make_windows
-from gan.events import detect
-from gan.metrics import accuracy, inception_score, mean_curve_movement, wasserstein_1
-from gan.stats import blinks_per_minute
+from gan.data.saccades import detect
+from gan.data.stats import blinks_per_minute
+from gan.data.windows import load_recordings, make_windows
+from gan.evaluation import baseline
+from gan.evaluation.metrics import accuracy, inception_score, mean_curve_movement, wasserstein_1
 from gazeexport.cli import main
 from gazeexport.core.gaze import device_to_directions
 from helpers.tracks import make_hoppe
@@ -19,8 +19,8 @@ from helpers.tracks import make_hoppe
 
 @pytest.fixture
 def classifier():
-    """gan.classifier (torch), skipped where torch is not installed, as in test_gan."""
-    return pytest.importorskip("gan.classifier")
+    """gan.evaluation.classifier (torch), skipped where torch is not installed, as in test_paper_model."""
+    return pytest.importorskip("gan.evaluation.classifier")
 
 
 @pytest.fixture
@@ -263,7 +263,7 @@ def test_evaluate_end_to_end(extras, hoppe, tmp_path, capsys):
     assert all(0.0 <= a <= 1.0 for by_source in realism["two_sample"].values() for a in by_source.values())
     assert set(realism["closer_than_baseline"]) == {"evaluated (durupinar-cgan-1d)", "events (shipped)"}
     report = (out / "report.md").read_text()
-    assert "## Realism in the animation view (gan.realism)" in report and "| events (shipped) |" in report
+    assert "## Realism in the animation view (gan.evaluation.realism)" in report and "| events (shipped) |" in report
     assert "| boosted two-sample accuracy (0.5: indistinguishable) | vs bridged | vs well-tracked |" in report
     assert "## Shared trajectory (mean-curve movement)" in report
     assert (
@@ -280,7 +280,7 @@ def test_evaluate_end_to_end(extras, hoppe, tmp_path, capsys):
 
 
 def test_evaluate_is_deterministic_for_a_seed(extras, hoppe):
-    from gan.evaluation import EvalConfig, evaluate, load_models
+    from gan.evaluation.run import EvalConfig, evaluate, load_models
     from gan.sampling import SHIPPED_SETS
 
     models = load_models(SHIPPED_SETS["paper"] / "E")  # one trait model: the joint sets and figures' fallbacks drop out

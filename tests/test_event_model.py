@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 import torch
 
-from gan import event_calibration, noise, render, scanpath
-from gan.event_gan import EventGenerator
-from gan.event_mdn import COMPONENTS, ORDER, EventMDN
-from gan.event_sampling import NumpyEventGenerator, NumpyEventMDN, track
-from gan.sampling import Model
-from gan.scanpath import Segment, fit_toward_next, fixation_spans, toward_next_share
+from gan.common.checkpoint import Model
+from gan.events import calibration, noise, render, scanpath
+from gan.events.cgan import EventGenerator
+from gan.events.mdn import COMPONENTS, ORDER, EventMDN
+from gan.events.sampling import NumpyEventGenerator, NumpyEventMDN, track
+from gan.events.scanpath import Segment, fit_toward_next, fixation_spans, toward_next_share
 from gazeexport.core.gaze import angles_to_device, device_to_angles
 from helpers.tracks import make_hoppe
 
@@ -137,41 +137,37 @@ def test_the_toward_next_fit_recovers_a_known_drift():
 
 def test_the_landing_temperature_is_calibrated_to_the_data_spread():
     rows = [np.array([[1.0, 0.2, 0.5], [1.0, 0.4, 0.5], [1.0, 0.6, 0.9]])]  # one 3-event piece of 3 s
-    np.testing.assert_allclose(
-        event_calibration.landing_spread(rows), [np.std([0.2, 0.4, 0.6]), np.std([0.5, 0.5, 0.9])]
-    )
-    assert np.isnan(event_calibration.landing_spread([rows[0][:2]])).all()  # no piece of 3 events
+    np.testing.assert_allclose(calibration.landing_spread(rows), [np.std([0.2, 0.4, 0.6]), np.std([0.5, 0.5, 0.9])])
+    assert np.isnan(calibration.landing_spread([rows[0][:2]])).all()  # no piece of 3 events
     model = tiny_mdn()
     labels = np.arange(40) * 6
-    wide = event_calibration.landing_spread(
-        list(model.generator.scanpaths(SCALE, labels, 60.0, np.random.default_rng(1)))
-    )
+    wide = calibration.landing_spread(list(model.generator.scanpaths(SCALE, labels, 60.0, np.random.default_rng(1))))
     target = wide * np.array([0.9, 0.6])
-    temperature = event_calibration.calibrate(model.generator, SCALE, labels, target)
+    temperature = calibration.calibrate(model.generator, SCALE, labels, target)
     assert 0.3 < temperature[1] < temperature[0] < 1.0
     made = model.generator.scanpaths(SCALE, labels, 60.0, np.random.default_rng(1), temperature=np.array(temperature))
-    np.testing.assert_allclose(event_calibration.landing_spread(list(made)), target, rtol=0.1)
+    np.testing.assert_allclose(calibration.landing_spread(list(made)), target, rtol=0.1)
 
 
 def test_landing_levels_are_calibrated_to_the_segments_per_trait_bin():
-    from gan.generate import label_digits
+    from gan.common.embedding_numpy import label_digits
 
     rows = [np.array([[0.5, 0.2, 0.4], [1.5, 0.6, 0.8]])]  # duration-weighted: x 0.5, y 0.7
-    np.testing.assert_allclose(event_calibration.landing_levels(rows), [[0.5, 0.7]])
+    np.testing.assert_allclose(calibration.landing_levels(rows), [[0.5, 0.7]])
     model = tiny_mdn()
     labels = np.arange(60) * 4
     height = 0.35 + 0.15 * label_digits(labels, 5)[:, 0]  # the data: O low, medium, high look at 0.35, 0.5, 0.65
     segments = [np.array([[0.4, 0.5, y], [0.6, 0.5, y]]) for y in height]
-    levels = event_calibration.calibrate_levels(model.generator, SCALE, labels, segments + [np.zeros((0, 3))])
+    levels = calibration.calibrate_levels(model.generator, SCALE, labels, segments + [np.zeros((0, 3))])
     assert len(levels) == 16 and all(len(row) == 2 for row in levels)
     calibrated = NumpyEventMDN(model.generator.t, model.meta["architecture"] | {"landing_level_offset": levels})
-    made = event_calibration.landing_levels(list(calibrated.scanpaths(SCALE, labels, 60.0, np.random.default_rng(3))))
+    made = calibration.landing_levels(list(calibrated.scanpaths(SCALE, labels, 60.0, np.random.default_rng(3))))
     for b in range(3):  # each O bin's mean height is the data's, within what one 60 s chain per label varies
         chosen = label_digits(labels, 5)[:, 0] == b
         assert abs(made[chosen, 1].mean() - (0.35 + 0.15 * b)) < 0.04
     assert np.all((made >= 0) & (made <= 1))
     with pytest.raises(ValueError, match="without a landing level offset"):
-        event_calibration.calibrate_levels(calibrated, SCALE, labels, segments)
+        calibration.calibrate_levels(calibrated, SCALE, labels, segments)
 
 
 def test_blink_coupling_is_calibrated_on_what_the_renderer_makes():
@@ -179,25 +175,23 @@ def test_blink_coupling_is_calibrated_on_what_the_renderer_makes():
     frames[:, :2] = 0.5
     frames[100:110, 3] = frames[200:210, 3] = 1
     frames[110:, 0] = 0.7  # the first blink carries a shift of about 12 degrees, the second none
-    assert event_calibration.blink_shift_share([frames]) == 0.5
+    assert calibration.blink_shift_share([frames]) == 0.5
     tiny = tiny_mdn()
     model = Model(
         "joint", tiny.generator, None, tiny.meta | {"blinks": BLINKS | {"durations_frames": [0] * 12 + [4, 8, 4]}}
     )
     labels = np.arange(6) * 40
-    assert event_calibration.calibrate_coupling(model, labels, 0.0) == 0.0  # no shift wanted: never moved
-    assert event_calibration.calibrate_coupling(model, labels, 1.0) == 1.0  # out of reach: always moved
+    assert calibration.calibrate_coupling(model, labels, 0.0) == 0.0  # no shift wanted: never moved
+    assert calibration.calibrate_coupling(model, labels, 1.0) == 1.0  # out of reach: always moved
 
     def share(probability: float) -> float:
         meta = model.meta | {"motion": motion(coupling=probability)}
         made = Model("joint", model.generator, None, meta)
-        return event_calibration.blink_shift_share(
-            [track(made, int(label), 3600, 7 + k) for k, label in enumerate(labels)]
-        )
+        return calibration.blink_shift_share([track(made, int(label), 3600, 7 + k) for k, label in enumerate(labels)])
 
     low, high = share(0.0), share(1.0)
     assert low < high  # coupling moves blinks onto large saccades
-    middle = event_calibration.calibrate_coupling(model, labels, (low + high) / 2)
+    middle = calibration.calibrate_coupling(model, labels, (low + high) / 2)
     assert 0.0 < middle < 1.0 and low < share(middle) < high
 
 
@@ -250,9 +244,9 @@ def test_blinks_move_onto_large_saccades():
 
 
 def test_pupil_level_follows_the_bins_and_parts_a_clip_offset_from_the_wander_within():
-    from gan.event_data import fit_pupil
-    from gan.event_sampling import pupil_offset
-    from gan.noise import slow_noise
+    from gan.events.noise import slow_noise
+    from gan.events.sampling import pupil_offset
+    from gan.events.training_data import fit_pupil
 
     rng = np.random.default_rng(0)
     parts = []

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from gan.labels import choose_condition, class_bins, code, file_bins_to_ocean, joint_class, parse_code
+from gan.data.labels import choose_condition, class_bins, code, file_bins_to_ocean, joint_class, parse_code
 from gazeexport.core.errors import InputError
 
 

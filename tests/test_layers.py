@@ -12,7 +12,14 @@ PACKAGES = ("gazeexport", "gan", "rigs")
 LAYERS = {  # layer -> module prefixes (the longest matching prefix decides)
     "core": ("gazeexport", "gazeexport.core"),
     "formats": ("gazeexport.formats",),
-    "models": ("gan",),
+    # the learning side, in layers of its own: data, what both model families share, the two families
+    # (neither imports the other), the root files that load either kind, the evaluation that measures them
+    "gan.data": ("gan.data",),
+    "gan.common": ("gan.common",),
+    "gan.paper": ("gan.paper",),
+    "gan.events": ("gan.events",),
+    "gan": ("gan",),
+    "gan.evaluation": ("gan.evaluation",),
     "rigs": ("rigs",),
     "pipeline": (
         "gazeexport.animation",
@@ -24,14 +31,20 @@ LAYERS = {  # layer -> module prefixes (the longest matching prefix decides)
     "view": ("gazeexport.view",),
     "cli": ("gazeexport.cli", "gazeexport.__main__"),
 }
+MODELS = {"gan.data", "gan.common", "gan.paper", "gan.events", "gan", "gan.evaluation"}  # the learning side
 MAY_IMPORT = {  # layer -> the layers its modules may import (its own included)
     "core": {"core"},
     "formats": {"core", "formats"},
-    "models": {"core", "models"},
+    "gan.data": {"core", "gan.data"},
+    "gan.common": {"core", "gan.data", "gan.common"},
+    "gan.paper": {"core", "gan.data", "gan.common", "gan.paper"},
+    "gan.events": {"core", "gan.data", "gan.common", "gan.events"},
+    "gan": {"core", "gan.data", "gan.common", "gan.paper", "gan.events", "gan"},
+    "gan.evaluation": {"core"} | MODELS,
     "rigs": {"core", "rigs"},
     "pipeline": {"core", "formats", "rigs", "pipeline"},
-    "jobs": {"core", "formats", "models", "rigs", "pipeline", "jobs"},
-    "view": {"core", "formats", "models", "rigs", "pipeline", "jobs", "view"},
+    "jobs": {"core", "formats", "rigs", "pipeline", "jobs"} | MODELS,
+    "view": {"core", "formats", "rigs", "pipeline", "jobs", "view"} | MODELS,
     "cli": set(LAYERS),
 }
 

@@ -74,10 +74,10 @@ def test_without_matplotlib_the_error_says_how_to_install_it_from_the_checkout(t
     import tomllib
     from pathlib import Path
 
-    import gan
+    import gan.evaluation
 
-    monkeypatch.setitem(sys.modules, "gan.figures", None)  # as if matplotlib were not installed
-    monkeypatch.delattr(gan, "figures", raising=False)
+    monkeypatch.setitem(sys.modules, "gan.evaluation.figures", None)  # as if matplotlib were not installed
+    monkeypatch.delattr(gan.evaluation, "figures", raising=False)
     status, _, err = run(capsys, "plot", str(write_track_csv(tmp_path)), "-o", str(tmp_path / "trace.png"))
     assert status == 2 and err.count("\n") == 1
     assert "in the gazeexport checkout: .venv/bin/pip install -e '.[plot]'" in err

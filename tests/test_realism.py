@@ -1,12 +1,12 @@
-"""gan.realism on small windows made here (no data set): exact or known values."""
+"""gan.evaluation.realism on small windows made here (no data set): exact or known values."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from gan import realism, realism_report, two_sample
-from gan.events import MEASURES, RATE_HZ
+from gan.data.saccades import MEASURES, RATE_HZ
+from gan.evaluation import realism, realism_report, two_sample
 from gazeexport.core.gaze import FIELD_OF_VIEW_DEG
 
 T = 300

@@ -5,10 +5,10 @@ import shutil
 import numpy as np
 import pytest
 
-from gan.generate import generate_channels
-from gan.labels import joint_class, parse_code
+from gan.data.labels import joint_class, parse_code
+from gan.data.stats import seam_ratio
+from gan.paper.generate import generate_channels
 from gan.sampling import SHIPPED, SHIPPED_SETS, load_model, sample
-from gan.stats import seam_ratio
 from gazeexport.cli import main
 from gazeexport.core.track import read_track_csv
 from gazeexport.validate import validate_file

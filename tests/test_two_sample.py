@@ -1,11 +1,11 @@
-"""gan.rich_features and gan.two_sample on small windows made here (no data set)."""
+"""gan.evaluation.rich_features and gan.evaluation.two_sample on small windows made here (no data set)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from gan import rich_features, two_sample
+from gan.evaluation import rich_features, two_sample
 from gazeexport.core.rates import RATE_HZ
 
 T = 300

@@ -6,12 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gan import blinks, render, rich_features, scanpath
-from gan.data import WELL_TRACKED, Recording, load_recordings, make_windows
-from gan.event_sampling import pupil_offset
-from gan.labels import JOINT_CLASSES, class_bins, joint_class
+from gan.common import blinks
+from gan.data import stats
+from gan.data.animation_view import animation_view
+from gan.data.labels import JOINT_CLASSES, class_bins, joint_class
+from gan.data.windows import WELL_TRACKED, Recording, load_recordings, make_windows
+from gan.events import render, scanpath
+from gan.events.sampling import pupil_offset
 from gan.sampling import load_named, sample, unseen_note
-from gan.view import animation_view
 from gazeexport.core.rates import RATE_HZ
 from helpers.tracks import make_hoppe
 
@@ -115,32 +117,32 @@ def test_the_shipped_default_keeps_every_code_inside_its_data():
 def test_pulses_counts_a_swell_and_return_but_not_a_slow_drift():
     time = np.arange(600) / RATE_HZ
     drift = 3.0 + 0.8 * np.sin(2 * np.pi * time / 8.0)  # 1.6 mm over 4 s: slow
-    assert rich_features.pulses(drift) == 0
+    assert stats.pulses(drift) == 0
     pulse = drift + 0.7 * np.exp(-(((time - 5.0) / 0.1) ** 2))  # 0.7 mm up and down within 0.3 s
-    assert rich_features.pulses(pulse) == 1
+    assert stats.pulses(pulse) == 1
     dip = drift - 0.7 * np.exp(-(((time - 3.0) / 0.1) ** 2))
-    assert rich_features.pulses(dip) == 1
-    assert rich_features.pulses(pulse, usable=np.abs(time - 5.0) > 1.0) == 0
+    assert stats.pulses(dip) == 1
+    assert stats.pulses(pulse, usable=np.abs(time - 5.0) > 1.0) == 0
 
 
 def test_the_default_pupil_does_not_pulse():
     """Over 4 codes x 2 min the shipped default's pupil, as a viewer sees it, pulses no more often than twice
-    the recordings' well-tracked segments do (0.65 per minute, measured by gan.scanpath.fit_motion's data)."""
+    the recordings' well-tracked segments do (0.65 per minute, measured by gan.events.scanpath.fit_motion's data)."""
     model = load_named(None, "joint", "LHHLH")
     count, minutes = 0, 0.0
     for seed, code in enumerate(((0, 2, 2, 0, 2), (2, 1, 0, 2, 0), (1, 1, 1, 1, 1), (2, 2, 2, 2, 2))):
         track = sample(model, joint_class(code), 120.0, seed)
         frames = np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1)[None]
         view = animation_view(frames)[0]
-        away = ~scanpath.near_blink(view[:, 3] > 0.5, int(rich_features.PULSE_S * RATE_HZ))
-        count += rich_features.pulses(view[:, 2], away)
+        away = ~scanpath.near_blink(view[:, 3] > 0.5, int(stats.PULSE_S * RATE_HZ))
+        count += stats.pulses(view[:, 2], away)
         minutes += away.sum() / RATE_HZ / 60
     assert count / minutes <= 2 * 0.65
     assert render.PUPIL_MAX_STEP_MM == 0.1
 
 
 def test_the_default_pupil_does_not_shimmer():
-    """The shipped default's pupil keeps under 1 % of its power above gan.scanpath.PUPIL_SIGNAL_HZ's 8 Hz,
+    """The shipped default's pupil keeps under 1 % of its power above gan.events.scanpath.PUPIL_SIGNAL_HZ's 8 Hz,
     where the recordings' pupil is the tracker's measurement noise (a hippus copying that noise put 5-7 %
     there, and moved the pupil by the renderer's 0.1 mm bound on 1 % of frames)."""
     model = load_named(None, "joint", "LHHLH")

@@ -14,12 +14,12 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm import tqdm
 
-from ..classifier import HEADS, targets, train_classifier
-from ..data import labels_for
-from ..events import MEASURES, detect
-from ..labels import BIN_LETTERS, TRAITS
-from ..metrics import accuracy, inception_score, mean_curve_movement, wasserstein_1
-from ..stats import blinks_per_minute
+from ..data.labels import BIN_LETTERS, TRAITS
+from ..data.saccades import MEASURES, detect
+from ..data.stats import blinks_per_minute
+from ..data.windows import labels_for
+from .classifier import HEADS, targets, train_classifier
+from .metrics import accuracy, inception_score, mean_curve_movement, wasserstein_1
 
 VIEWS = {"raw": False, "filtered": True}  # event detection on the windows as they are / after gazeexport's filter
 PROTOCOLS = ("paper", "participant-disjoint")
@@ -155,7 +155,7 @@ def protocol(
 
 
 def events(real: np.ndarray, sets: dict[str, SyntheticSet], progress: bool) -> dict:
-    """{view: {"real" or set name: gan.events measures}}."""
+    """{view: {"real" or set name: gan.data.saccades measures}}."""
     sources = {"real": real} | {s.name: s.windows for s in sets.values()}
     jobs = [(view, source) for view in VIEWS for source in sources]
     result = {view: {} for view in VIEWS}
@@ -190,7 +190,7 @@ def spread(real: np.ndarray, bins: np.ndarray, sets: dict[str, SyntheticSet]) ->
 
 
 def curve_movement(real: np.ndarray, bins: np.ndarray, sets: dict[str, SyntheticSet], windows: int, seed: int) -> dict:
-    """{source: [x, y, pupil]}: gan.metrics.mean_curve_movement of at most ``windows`` windows per trait bin (real
+    """{source: [x, y, pupil]}: metrics.mean_curve_movement of at most ``windows`` windows per trait bin (real
     windows drawn at random, so that sampling noise is alike), averaged over the bins."""
     rng = np.random.default_rng(seed)
     per_source = {"real": [], **{label: [] for label in GAN_LABELS}}

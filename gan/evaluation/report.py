@@ -1,5 +1,5 @@
 """The evaluation's report folder: report.md (``markdown``), metrics.json (``metrics_json``) and the per-bin and
-event figures (``figure_files``, PNG bytes from gan.figures)."""
+event figures (``figure_files``, PNG bytes from gan.evaluation.figures)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import json
 
 import numpy as np
 
-from .. import figures, realism_report
-from ..classifier import HEADS
-from ..events import MEASURES
-from ..labels import TRAITS
+from ..data.labels import TRAITS
+from ..data.saccades import MEASURES
+from . import figures, realism_report
+from .classifier import HEADS
 from .measures import GAN_LABELS, JOINT_SETS, PROTOCOLS, SyntheticSet, bin_cells, nanmean, trait_bins
 from .targets import BLINK_TOLERANCE, IS_TOLERANCE, PAPER
 
@@ -261,11 +261,11 @@ def markdown(metrics: dict) -> str:
         ["source", "x", "y", "pupil (mm)"],
         [[source] + [_f(v, 4) for v in values] for source, values in metrics["mean_curve_movement"].items()],
     ) + [""]
-    lines += ["## Distributions (event detector: gan.events; raw windows, and after the animation's filter)", ""]
+    lines += ["## Distributions (event detector: gan.data.saccades; raw windows, and after the animation's filter)", ""]
     lines += distribution_summary(metrics["distributions"], metrics["targets"]["distributions"]) + [""]
     lines += distribution_detail(metrics["distributions"])
     lines += [
-        "## Realism in the animation view (gan.realism)",
+        "## Realism in the animation view (gan.evaluation.realism)",
         "",
         (
             "What a viewer sees: a 5-frame median on gaze and pupil and a 150 ms mean on the pupil, alike for every "

@@ -3,16 +3,16 @@
 ``evaluate`` (all randomness from one seed; torch deterministic, so the same seed, data and thread count give the
 same files):
 
-1. Real windows: gan.data's blink-aware windows (300 frames, 5 s, every 60 frames) of every usable participant.
+1. Real windows: gan.data.windows' blink-aware windows (300 frames, 5 s, every 60 frames) of every usable participant.
 2. Synthetic sets, conditions drawn as the paper's code drew them (every trait's bin uniform): each trait model
    ``windows`` per bin; the joint model 3 x ``windows`` with all five bins uniform (so most of its 243 codes are
    ones no participant has). Beyond the paper: the joint model again with codes drawn from the real windows' (the
-   distribution the real test windows have), and the procedural baseline (gan.baseline, no personality),
+   distribution the real test windows have), and the procedural baseline (gan.evaluation.baseline, no personality),
    3 x ``windows`` each.
 3. The measures (gan.evaluation.measures) under both classifier protocols: "paper", one random split with
    ``test_fraction`` for test (the paper's code held out 1 %, half of it for validation), whose test windows overlap
    training windows of the same participants; "participant-disjoint", ``folds`` grouped folds.
-4. Realism in the animation view (gan.realism_report): the joint model with data codes, ``others`` (e.g. the other
+4. Realism in the animation view (realism_report): the joint model with data codes, ``others`` (e.g. the other
    shipped set) and the baseline against the real windows (the two-sample test also against the well-tracked
    ones); ``TRACE_S`` traces of a recording and of each joint model.
 5. The targets (gan.evaluation.targets) and the report (gan.evaluation.report).
@@ -32,14 +32,14 @@ from tqdm import tqdm
 
 from gazeexport.core.errors import InputError
 
-from .. import baseline, figures, realism_report
-from ..classifier import participant_folds, random_split
-from ..data import WELL_TRACKED, labels_for, load_recordings, make_windows
-from ..events import RATE_HZ
-from ..labels import TRAITS, class_bins, code, joint_class
-from ..sampling import Model, sample, sample_windows
-from ..view import animation_view
-from . import measures, report, targets
+from ..common.checkpoint import Model
+from ..data.animation_view import animation_view
+from ..data.labels import TRAITS, class_bins, code, joint_class
+from ..data.saccades import RATE_HZ
+from ..data.windows import WELL_TRACKED, labels_for, load_recordings, make_windows
+from ..sampling import sample, sample_windows
+from . import baseline, figures, measures, realism_report, report, targets
+from .classifier import participant_folds, random_split
 from .measures import JOINT_SETS, SyntheticSet
 
 TRACE_S = 10.0
@@ -178,7 +178,7 @@ def _synthetic(
 def _realism_sources(
     bins, sets: dict[str, SyntheticSet], models: dict[str, Model], others: dict[str, Model], config: EvalConfig
 ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """gan.realism_report's sources: the joint model with data codes, each of ``others`` (3 x ``windows``, data
+    """realism_report's sources: the joint model with data codes, each of ``others`` (3 x ``windows``, data
     codes) and the baseline (given random real windows' bins), {name: (windows, bins)}."""
     rng = np.random.default_rng([config.seed, 2])
     sources = {}

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..classifier import HEADS
-from ..labels import TRAITS
+from ..data.labels import TRAITS
+from .classifier import HEADS
 from .measures import GAN_LABELS, JOINT_SETS, bin_cells
 
 PAPER = {  # the seed paper's Table 1

@@ -75,7 +75,7 @@ class Motion:
 
 @dataclass(frozen=True)
 class Clip:
-    """What to sample: an OCEAN code (gan.labels), its length, the seed, the model (None: the default),
+    """What to sample: an OCEAN code (gan.data.labels), its length, the seed, the model (None: the default),
     and whether the clip loops."""
 
     code: str
@@ -156,7 +156,7 @@ def sample(clip: Clip, character: CharacterChoice, outputs: Outputs, motion: Mot
 def _prepare_sample(clip: Clip, character: CharacterChoice, outputs: Outputs, motion: Motion, log: Log) -> tuple:
     """Everything ``sample`` and ``sample_files`` check before sampling: the code (before anything is
     loaded), the options, the rig or character; (rig, format -> path)."""
-    from gan.labels import parse_code
+    from gan.data.labels import parse_code
 
     parse_code(clip.code)
     _check_motion(motion)
@@ -365,10 +365,10 @@ def train(
     ``steps``: an event model's optimiser steps (None: its default); ``epochs``, ``stride``,
     ``strict``: the paper model's."""
     try:
-        from gan.event_gan import EventTrainConfig, train_events
-        from gan.event_mdn import MDNTrainConfig, train_mdn
-        from gan.train import TrainConfig
-        from gan.train import train as train_paper
+        from gan.events.cgan import EventTrainConfig, train_events
+        from gan.events.mdn import MDNTrainConfig, train_mdn
+        from gan.paper.train import TrainConfig
+        from gan.paper.train import train as train_paper
     except ImportError as error:
         raise missing_extra("training needs torch and tqdm", "train", error) from None
     step_option = {"steps": steps} if steps else {}
@@ -389,8 +389,8 @@ def evaluate(data: Path, model: str | None, output: Path, force: bool, log: Log,
     that holds the data set or the models), with the other shipped sets in its realism section;
     ``config``: gan.evaluation.EvalConfig fields."""
     try:
-        from gan.evaluation import EvalConfig, load_models
-        from gan.evaluation import evaluate as run_evaluation
+        from gan.evaluation.run import EvalConfig, load_models
+        from gan.evaluation.run import evaluate as run_evaluation
         from gan.sampling import SHIPPED_SETS, load_model, model_path
     except ImportError as error:
         raise missing_extra("evaluation needs torch, tqdm, matplotlib and scikit-learn", "train,eval", error) from None
@@ -453,7 +453,7 @@ def _plot_source(source: Path) -> tuple[tuple[Path, ...], Callable]:
 def _trace_png(track, name: str) -> bytes:
     """The trace PNG of a GazeTrack or a .vrma's LookTrack (its pupil column NaN: an empty panel)."""
     try:
-        from gan import figures
+        from gan.evaluation import figures
     except ImportError as error:
         raise missing_extra("plots need matplotlib", "plot", error) from None
     pupil = track.pupil_mm if isinstance(track, GazeTrack) else np.full(len(track.time), np.nan)

@@ -109,7 +109,7 @@ def _records(reader, path: Path) -> Iterator[list[str]]:
 
 
 def _row(number: int, values: dict[str, str], folder: Path) -> Row:
-    from gan.labels import parse_code
+    from gan.data.labels import parse_code
 
     name = values.get("name", "")
     if not NAME.fullmatch(name):

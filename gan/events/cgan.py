@@ -1,9 +1,9 @@
 """The event-level conditional GAN (torch): sequences of fixation events, conditioned on personality.
 
-Events (gan.scanpath): per fixation, duration and landing point, as the 3 channels of
-gan.event_data.EventScale.
+Events (gan.events.scanpath): per fixation, duration and landing point, as the 3 channels of
+gan.events.training_data.EventScale.
 
-- Generator: noise (``LATENT``), the label embedding (gan.models.LabelEmbedding: the joint model
+- Generator: noise (``LATENT``), the label embedding (gan.common.embedding.LabelEmbedding: the joint model
   sums one embedding per trait, so the 243 codes compose from the bins the data shows) and the
   event before the sequence (its context) -> two dense layers of ``HIDDEN`` (LeakyReLU 0.2) ->
   ``LENGTH`` events; x and y through tanh. Chaining
@@ -25,9 +25,9 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from .checkpoint import save_checkpoint
-from .event_data import checkpoint_meta, training_set
-from .models import LabelEmbedding
+from ..common.checkpoint import save_checkpoint
+from ..common.embedding import LabelEmbedding
+from .training_data import checkpoint_meta, training_set
 
 LATENT = 32
 HIDDEN = 256

@@ -1,7 +1,11 @@
 """Per-bin statistics of windows: what the evidence table compares (real vs synthetic).
 
 Per trait and bin: window count, blink rate (blink onsets per minute at 60 Hz), mean x,
-mean y and mean pupil (mm). Also the seam ratio of a long sampled track.
+mean y and mean pupil (mm). Also the seam ratio of a long sampled track, and the pupil pulses of a trace:
+a peak or trough that stands at least ``PULSE_MM`` above (below) every value in the ``PULSE_S`` before it
+and in the ``PULSE_S`` after it (a swell and its return within half a second each way, which slow pupils
+never make), what the strong test's features (gan.evaluation.rich_features) and the hippus fit
+(gan.events.scanpath) count alike.
 """
 
 from __future__ import annotations
@@ -10,8 +14,12 @@ import numpy as np
 
 from gazeexport.core.gaze import angles_to_directions, device_to_angles
 from gazeexport.core.rates import RATE_HZ
+from gazeexport.core.runs import runs
 
 from .labels import BIN_LETTERS, TRAITS
+
+PULSE_MM = 0.5
+PULSE_S = 0.5
 
 
 def blinks_per_minute(blink: np.ndarray) -> float:
@@ -51,3 +59,24 @@ def seam_ratio(raw: np.ndarray, seams: list[int]) -> float:
     steps = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", directions[1:], directions[:-1]), -1, 1)))
     at = np.array(seams) - 1  # the step from frame seam - 1 to the seam
     return float(steps[at].mean() / np.delete(steps, at).mean())
+
+
+def pulses(pupil: np.ndarray, usable: np.ndarray | None = None) -> int:
+    """Pupil pulses (module docstring) in a (T,) pupil trace (mm); ``usable`` (T,) bool marks the frames
+    a pulse may stand on (default all)."""
+    pupil = np.asarray(pupil, np.float64)
+    reach = int(PULSE_S * RATE_HZ)
+    if len(pupil) < 2 * reach + 1:
+        return 0
+    windows = np.lib.stride_tricks.sliding_window_view(pupil, 2 * reach + 1)
+    centre = windows[:, reach]
+    before, after = windows[:, :reach], windows[:, reach + 1 :]
+    peak = (centre - before.max(axis=1) >= 0) & (centre - before.min(axis=1) >= PULSE_MM)
+    peak &= (centre - after.max(axis=1) >= 0) & (centre - after.min(axis=1) >= PULSE_MM)
+    trough = (before.min(axis=1) - centre >= 0) & (before.max(axis=1) - centre >= PULSE_MM)
+    trough &= (after.min(axis=1) - centre >= 0) & (after.max(axis=1) - centre >= PULSE_MM)
+    found = np.zeros(len(pupil), bool)
+    found[reach : len(pupil) - reach] = peak | trough
+    if usable is not None:
+        found &= usable
+    return len(runs(found)[0])

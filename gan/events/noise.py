@@ -4,7 +4,7 @@
 - ``slow_noise``: a stationary AR(1) process of a time constant and spread;
 - ``spectral_noise``: stationary Gaussian noise with a given amplitude spectrum, periodic over its length;
 - ``hippus``: the pupil's fluctuation, spectral noise whose scale varies slowly (a log-normal scale with
-  the time constant ``HIPPUS_SCALE_S``), as gan.scanpath.hippus_fit fits it.
+  the time constant ``HIPPUS_SCALE_S``), as gan.events.scanpath.hippus_fit fits it.
 """
 
 from __future__ import annotations

@@ -27,8 +27,8 @@ import numpy as np
 from gazeexport.core.rates import RATE_HZ
 from gazeexport.core.runs import runs
 
-from .labels import TRAITS, class_bins
-from .stats import blinks_per_minute
+from ..data.labels import TRAITS, class_bins
+from ..data.stats import blinks_per_minute
 
 RIDGE = 1e-2
 BURN_IN_S = 60.0

@@ -6,26 +6,26 @@ downward), pupil in mm, blink 0/1; where needed (W, 5) O, C, E, A, N bins (0..2)
 ``animation_view``, applied alike to real and synthetic windows.
 
 Units: gaze steps and spreads in device units (a step is sqrt(dx^2 + dy^2) from frame k to k + 1);
-pupil in mm; saccade amplitudes in degrees and durations in seconds (gan.events); blink rates in
+pupil in mm; saccade amplitudes in degrees and durations in seconds (gan.data.saccades); blink rates in
 blinks per minute. A step "touches a blink" when frame k or k + 1 is a blink frame; such steps are
 left out of the step measures (gaze and pupil there are interpolated by the cleaning).
 
 - ``realism``: pooled view measures (border, spread, steps, stillness, pupil steps);
-- ``event_distances``: Wasserstein-1 per trait, bin and gan.events measure against the real windows
+- ``event_distances``: Wasserstein-1 per trait, bin and gan.data.saccades measure against the real windows
   of the bin, and ``real_floor``: the same between two halves of the real participants;
 - ``main_sequence`` and ``peak_speed``: saccade duration against amplitude, and peak speeds;
-- ``per_bin_summary``: gan.stats' per-bin blink rate and means on the view.
+- ``per_bin_summary``: gan.data.stats' per-bin blink rate and means on the view.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .events import MEASURES, RATE_HZ, detect, step_speed
-from .labels import BIN_LETTERS, TRAITS
+from ..data.animation_view import animation_view
+from ..data.labels import BIN_LETTERS, TRAITS
+from ..data.saccades import MEASURES, RATE_HZ, detect, step_speed
+from ..data.stats import per_bin_stats
 from .metrics import wasserstein_1
-from .stats import per_bin_stats
-from .view import animation_view
 
 BORDER = 0.02  # device units: a frame closer than this to an edge of [0, 1] is at the border
 STILL = 0.005  # device units: a step shorter than this is still
@@ -52,7 +52,7 @@ def realism(windows: np.ndarray) -> dict[str, float]:
 def event_distances(
     windows: np.ndarray, bins: np.ndarray, real: np.ndarray, real_bins: np.ndarray
 ) -> dict[tuple[str, str, str], float]:
-    """{(trait, bin letter, measure): W1} between the gan.events measures (on the animation view, unfiltered)
+    """{(trait, bin letter, measure): W1} between the gan.data.saccades measures (on the animation view, unfiltered)
     of the windows of that bin and of the real windows of that bin; NaN where a side has no event."""
     ours, theirs = _events(windows), _events(real)
     result = {}
@@ -77,7 +77,7 @@ def real_floor(
 
 def saccades(windows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Amplitude (deg), duration (s: (end - first) / 60) and peak step speed (deg/s) of each saccade that
-    gan.events detects on the animation view."""
+    gan.data.saccades detects on the animation view."""
     events = detect(animation_view(windows))
     found = events.saccades
     speed = step_speed(events.directions)
@@ -100,7 +100,7 @@ def peak_speed(windows: np.ndarray, min_amplitude_deg: float = 10.0) -> float:
 
 
 def per_bin_summary(windows: np.ndarray, bins: np.ndarray) -> dict:
-    """gan.stats.per_bin_stats on the animation view: per trait and bin letter, window count, blinks per
+    """gan.data.stats.per_bin_stats on the animation view: per trait and bin letter, window count, blinks per
     minute, mean x, mean y and mean pupil (mm)."""
     return per_bin_stats(animation_view(windows), bins)
 
@@ -134,5 +134,5 @@ def _first_half(owners: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 
 
 def _events(windows: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """gan.events measures (samples, window of each) of raw windows on the animation view, unfiltered."""
+    """gan.data.saccades measures (samples, window of each) of raw windows on the animation view, unfiltered."""
     return detect(animation_view(windows), filtered=False).measures()

@@ -1,12 +1,12 @@
 """The physiological renderer: fixation events -> a 60 Hz track (x, y, pupil mm, blink flags).
 
-Deterministic for a seed (all randomness from the ``rng`` passed in). Per event i (gan.scanpath):
+Deterministic for a seed (all randomness from the ``rng`` passed in). Per event i (gan.events.scanpath):
 fixation i starts at s_i and holds for its duration d_i, then a saccade carries the gaze to the
 next landing point; s_{i+1} = s_i + d_i + D_i.
 
 - Saccades: duration from the main sequence D = ``MS_SLOPE_S_PER_DEG`` * A + ``MS_INTERCEPT_S``
   (2.5 ms/deg + 21 ms), A the angle between landing points. The textbook 2.2 ms/deg measured
-  1.98 ms/deg + 13.8 ms through the 60 Hz detector (gan.realism.main_sequence), the recordings
+  1.98 ms/deg + 13.8 ms through the 60 Hz detector (gan.evaluation.realism.main_sequence), the recordings
   2.35 ms/deg + 12.9 ms, so the slope is raised to match what the detector sees in the data.
   The velocity profile is asymmetric,
   the Beta(2, 3) one (position 6w^2 - 8w^3 + 3w^4 over w in [0, 1]): speed peaks at a third of
@@ -18,18 +18,18 @@ next landing point; s_{i+1} = s_i + d_i + D_i.
   recordings; its integral since the landing frame moves the gaze. On top of it a fixation
   of duration d drifts at a steady pace towards the next landing point, covering the share
   gain * (1 - exp(-d / time_constant)) of the way by its end (``motion.toward_next``, fitted by
-  gan.scanpath.fit_toward_next), so the saccade that follows covers the rest: its main-sequence
+  gan.events.scanpath.fit_toward_next), so the saccade that follows covers the rest: its main-sequence
   duration is that of the remaining amplitude.
-- Pupil (mm): the label's slow level (gan.event_data.fit_pupil) plus the clip's offset (drawn once,
+- Pupil (mm): the label's slow level (gan.events.training_data.fit_pupil) plus the clip's offset (drawn once,
   of the fitted spread between segments) and the stationary AR(1) wander within a clip (the fitted
   spread and time constant) through the same 1 s mean the fit saw, plus
   the hippus (Gaussian noise with the recordings' amplitude spectrum, its scale varying with a
-  gan.noise.HIPPUS_SCALE_S time constant as gan.scanpath.hippus_fit fitted it), reflected into the
+  gan.events.noise.HIPPUS_SCALE_S time constant as gan.events.scanpath.hippus_fit fitted it), reflected into the
   recordings' range of slow levels (clipping left the pupil flat at a bound for seconds), then
   no per-frame change over ``PUPIL_MAX_STEP_MM`` (about 5 mm/s, the light reflex's fastest
   constriction).
-- Blinks: the renewal model's flags (gan.blinks), each moved onto a saccade of over
-  ``gan.scanpath.COUPLED_SHIFT_DEG`` starting within ``COUPLE_WINDOW_S`` with the fitted
+- Blinks: the renewal model's flags (gan.common.blinks), each moved onto a saccade of over
+  ``gan.events.scanpath.COUPLED_SHIFT_DEG`` starting within ``COUPLE_WINDOW_S`` with the fitted
   coupling probability (blinks accompany large gaze shifts); then each run ends
   gazeexport.core.blink.covered_after_s() (49 ms, 3 frames) earlier, keeping at least one frame: the
   drawn durations are the recordings' Blink runs, the time the tracker could not see the pupil, and
@@ -50,11 +50,11 @@ from gazeexport.core.blink import CLOSE_S, LEAD_S, OPEN_S, covered_after_s
 from gazeexport.core.gaze import angles_to_device, angles_to_directions, device_to_angles
 from gazeexport.core.runs import runs
 
+from ..common.blinks import REFRACTORY_S
+from ..data.animation_view import running_mean
+from ..data.saccades import SACCADE_DEG_S, step_speed
 from . import noise
-from .blinks import REFRACTORY_S
-from .events import SACCADE_DEG_S, step_speed
 from .scanpath import COUPLED_SHIFT_DEG, PUPIL_LEVEL_S, RATE_HZ, toward_next_share
-from .view import running_mean
 
 MS_SLOPE_S_PER_DEG = 0.0025
 MS_INTERCEPT_S = 0.021
@@ -181,7 +181,7 @@ def render_gaze(
 
 def render_pupil(pupil: dict, motion: dict, frames: int, rng: np.random.Generator, loop: bool = False) -> np.ndarray:
     """(frames,) pupil diameter (mm): slow level plus hippus, rate-limited (module docstring).
-    ``pupil``: gan.event_data.fit_pupil's fit with the label's ``level_mm``."""
+    ``pupil``: gan.events.training_data.fit_pupil's fit with the label's ``level_mm``."""
     pad = LEVEL_MEAN_FRAMES  # the level is a 1 s mean of the pupil: smooth the AR(1) alike, away from the ends
     slow = noise.slow_noise(pupil["wander_tau_s"], pupil["wander_sd_mm"], frames + 2 * pad, rng)
     slow = running_mean(slow, LEVEL_MEAN_FRAMES)[pad : pad + frames] + rng.normal(0.0, pupil["clip_offset_sd_mm"])
@@ -203,7 +203,7 @@ def couple_blinks(
 ) -> np.ndarray:
     """Blink flags with each blink, at ``probability``, moved to start as a large saccade starts nearby."""
     directions = angles_to_directions(yaw, pitch)
-    starts, stops = runs(step_speed(directions[None])[0] > SACCADE_DEG_S)  # gan.events' saccades
+    starts, stops = runs(step_speed(directions[None])[0] > SACCADE_DEG_S)  # gan.data.saccades' saccades
     landed = directions[np.minimum(stops, len(yaw) - 1)]
     shift = np.degrees(np.arccos(np.clip(np.sum(landed * directions[starts], axis=-1), -1, 1)))
     big = starts[shift > COUPLED_SHIFT_DEG]

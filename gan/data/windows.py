@@ -9,7 +9,7 @@ blinks bridged), or, with ``strict=True``, the seed paper's filter: no raw sampl
 [0, 1] or a zero pupil.
 
 Features per frame: x, y (device space), pupil (mm), blink (0/1); the paper model sees them
-through gan.normaliser.
+through gan.paper.normaliser.
 """
 
 from __future__ import annotations
@@ -131,3 +131,9 @@ def labels_for(bins: np.ndarray, condition: str) -> np.ndarray:
     if condition == "joint":
         return np.array([joint_class(tuple(b)) for b in bins])
     return bins[:, "OCEAN".index(condition)]
+
+
+def class_windows(bins: np.ndarray) -> dict[str, int]:
+    """Training windows per joint class (what a partial OCEAN code draws from)."""
+    classes_, counts = np.unique(labels_for(bins, "joint"), return_counts=True)
+    return {str(int(c)): int(n) for c, n in zip(classes_, counts)}

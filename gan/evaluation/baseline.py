@@ -4,7 +4,7 @@ In the spirit of Lee, Badler & Badler, "Eyes Alive" (SIGGRAPH 2002): gaze rests 
 and jumps by saccades whose amplitude, direction and duration follow measured distributions.
 Everything is fitted to the pooled real windows (all participants, every bin alike):
 
-- saccades: (dx, dy, frames) triples of the saccades gan.events finds in the real windows
+- saccades: (dx, dy, frames) triples of the saccades gan.data.saccades finds in the real windows
   (device space), drawn with replacement, so amplitude, direction and the main-sequence
   duration keep their joint distribution; the gaze moves linearly over the saccade's frames.
   A landing outside [0, 1] takes the opposite direction, and is clipped if still outside;
@@ -14,9 +14,9 @@ Everything is fitted to the pooled real windows (all participants, every bin ali
   mean position and is simulated from ``BURN_IN`` frames before its first frame;
 - pupil (mm): a level per window drawn from the real windows' means, plus an AR(1) deviation
   with the real windows' lag-1 autocorrelation and deviation spread;
-- blinks: gan.blinks' renewal process with one pooled rate (every window put in one bin).
+- blinks: gan.common.blinks' renewal process with one pooled rate (every window put in one bin).
 
-Output: (W, T, 4) raw windows (x, y, pupil mm, blink 0/1), the units of gan.data's windows.
+Output: (W, T, 4) raw windows (x, y, pupil mm, blink 0/1), the units of gan.data.windows' windows.
 """
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import blinks
-from .events import detect
+from ..common import blinks
+from ..data.saccades import detect
 
 BURN_IN = 120
 
@@ -40,7 +40,7 @@ class Baseline:
     pupil_levels: np.ndarray  # (W,) real windows' mean pupil, mm
     pupil_phi: float  # lag-1 autocorrelation of the pupil's deviation from its window mean
     pupil_spread: float  # standard deviation of that deviation, mm
-    blink_model: dict  # gan.blinks parameters, one bin
+    blink_model: dict  # gan.common.blinks parameters, one bin
     length: int
 
     def summary(self) -> dict:

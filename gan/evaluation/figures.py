@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 
 from gazeexport.core.rates import RATE_HZ
 
-from .labels import BIN_LETTERS  # noqa: E402
+from ..data.labels import BIN_LETTERS  # noqa: E402
 
 COLOURS = ("tab:blue", "tab:green", "tab:red")
 BIN_NAMES = ("low", "medium", "high")

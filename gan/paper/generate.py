@@ -1,6 +1,6 @@
 """Generation with numpy only: the trained generator's forward pass, and seamless tracks of any length.
 
-The numpy forward pass reproduces ``gan.models.Generator`` in evaluation mode (batch norm with
+The numpy forward pass reproduces ``gan.paper.models.Generator`` in evaluation mode (batch norm with
 its running statistics) from the checkpoint's tensors; tests hold it equal to torch's.
 
 Long tracks: windows of T frames are generated with the paper's latent continuity (each
@@ -17,6 +17,8 @@ there, the shift fading out over ``SETTLE`` frames (0.5 s). Nothing is blurred: 
 from __future__ import annotations
 
 import numpy as np
+
+from ..common.embedding_numpy import embed_labels
 
 MARGIN = 90
 OVERLAP = 60
@@ -44,18 +46,6 @@ def _batch_norm(x: np.ndarray, tensors: dict, name: str) -> np.ndarray:
     return (x - tensors[f"{name}.running_mean"][None, :, None]) * scale[None, :, None] + tensors[f"{name}.bias"][
         None, :, None
     ]
-
-
-def label_digits(labels: np.ndarray, traits: int) -> np.ndarray:
-    """(N, traits) bins 0..2 of class labels: a joint class's base-3 digits O..N, or a trait model's bin."""
-    labels = np.asarray(labels)
-    return np.stack([(labels // 3 ** (traits - 1 - index)) % 3 for index in range(traits)], axis=-1)
-
-
-def embed_labels(tensors: dict, traits: int, labels: np.ndarray) -> np.ndarray:
-    """gan.models.LabelEmbedding in numpy: the sum of one embedding row per trait's bin."""
-    digits = label_digits(labels, traits)
-    return sum(tensors[f"embedding.tables.{index}.weight"][digits[:, index]] for index in range(traits))
 
 
 class NumpyGenerator:

@@ -1,7 +1,7 @@
 """The evaluation's judge: a 1-D CNN that tells personality bins from real windows, and the splits.
 
 Input: (W, T, 4) raw windows (x, y in device space, pupil mm, blink 0/1), encoded by a
-``gan.normaliser.Normaliser`` fitted to the classifier's own training windows (x, y -> 2v - 1,
+``gan.paper.normaliser.Normaliser`` fitted to the classifier's own training windows (x, y -> 2v - 1,
 pupil min-max, blink a soft closure), so real and synthetic windows go through the same map.
 
 Network: three Conv1d layers (32, 64, 64 filters, kernel 5, stride 2, batch norm, ReLU), then
@@ -30,9 +30,9 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from .data import labels_for
-from .labels import TRAITS
-from .normaliser import Normaliser
+from ..data.labels import TRAITS
+from ..data.windows import labels_for
+from ..paper.normaliser import Normaliser
 
 HEADS = (*TRAITS, "joint")
 BATCH = 64

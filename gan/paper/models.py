@@ -33,25 +33,12 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from ..common.embedding import EMBEDDING, LabelEmbedding
+
 LATENT = 100
-EMBEDDING = 50
 KERNEL = 15
 CHANNELS = 4
 MOTION_SCALE = 10.0
-
-
-class LabelEmbedding(nn.Module):
-    def __init__(self, condition: str):
-        super().__init__()
-        self.traits = 5 if condition == "joint" else 1
-        self.tables = nn.ModuleList(nn.Embedding(3, EMBEDDING) for _ in range(self.traits))
-
-    def forward(self, labels: torch.Tensor) -> torch.Tensor:
-        total = 0
-        for index, table in enumerate(self.tables):
-            bins = torch.div(labels, 3 ** (self.traits - 1 - index), rounding_mode="floor") % 3
-            total = total + table(bins)
-        return total
 
 
 class Generator(nn.Module):

@@ -6,7 +6,7 @@ own draws, its chain wanders further within a few seconds than a person's gaze d
 joint model, a median per-5 s spread of the landing points' y of 0.129 against the well-tracked
 segments' 0.107, x 0.130 against 0.128). Sampling divides that out: the standard deviations of every
 mixture component's x and y are multiplied by a landing temperature per axis, calibrated here after
-training and stored in the checkpoint's architecture (``landing_temperature``, gan.event_sampling
+training and stored in the checkpoint's architecture (``landing_temperature``, gan.events.sampling
 applies it).
 
 The measure, on real and sampled events alike (``landing_spread``): a row of fixation events cut into
@@ -21,13 +21,13 @@ land weaker than the data's (the shipped joint model's O-high fixations landed 0
 data's, and per-participant mean heights spread 0.072 against the recordings' 0.106-0.118).
 ``calibrate_levels`` measures each training segment's duration-weighted mean landing (``landing_levels``,
 what a frame average sees) and, from one ``CHAIN_S`` scanpath per segment for its label, the model's;
-the difference of their additive fits (gan.event_sampling.additive_fit: an intercept plus one term per
+the difference of their additive fits (gan.events.sampling.additive_fit: an intercept plus one term per
 trait and bin) is the checkpoint's ``landing_level_offset``, which sampling adds to every landing of a
 label's scanpath after the chain has drawn it (the chain's own context is left as it learned it).
 
-The blink coupling (gan.render.couple_blinks moves a blink, with some probability, onto a large saccade
-starting within 0.5 s): gan.scanpath.fit_motion estimates that probability from the share of the
-segments' blinks whose gaze shifts by more than gan.scanpath.COUPLED_SHIFT_DEG across the blink and the
+The blink coupling (gan.events.render.couple_blinks moves a blink, with some probability, onto a large saccade
+starting within 0.5 s): gan.events.scanpath.fit_motion estimates that probability from the share of the
+segments' blinks whose gaze shifts by more than gan.events.scanpath.COUPLED_SHIFT_DEG across the blink and the
 share of random instants that do, as if every blink could be moved. Not every blink finds a saccade
 near enough and clear of other blinks, so the rendered share fell short (47 % against the segments'
 70 % on the shipped joint model). ``calibrate_coupling`` finds the probability by bisection in [0, 1]
@@ -46,7 +46,7 @@ import numpy as np
 from gazeexport.core.gaze import device_to_angles
 from gazeexport.core.runs import runs
 
-from .event_sampling import additive_fit, track
+from .sampling import additive_fit, track
 from .scanpath import COUPLED_SHIFT_DEG, RATE_HZ
 
 SPREAD_WINDOW_S = 5.0
@@ -74,7 +74,7 @@ def landing_spread(rows: list[np.ndarray]) -> np.ndarray:
 
 
 def calibrate(generator, scale: dict, labels: np.ndarray, target: np.ndarray) -> list[float]:
-    """[x, y] landing temperatures with which ``generator`` (gan.event_sampling.NumpyEventMDN) gives
+    """[x, y] landing temperatures with which ``generator`` (gan.events.sampling.NumpyEventMDN) gives
     scanpaths for ``labels`` the ``target`` landing_spread, each rounded to 0.001."""
 
     def spread(temperature: np.ndarray) -> np.ndarray:

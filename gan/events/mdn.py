@@ -1,8 +1,8 @@
 """The non-adversarial event model (torch): an autoregressive mixture density network over fixation events.
 
-Same events and channels as gan.event_gan (gan.event_data.EventScale). Each event is drawn given the
+Same events and channels as gan.events.cgan (gan.events.training_data.EventScale). Each event is drawn given the
 ``ORDER`` (4) before it and the personality: those events' channels and the label embedding
-(gan.models.LabelEmbedding, summed per trait for the joint model, so unseen codes compose) -> two
+(gan.common.embedding.LabelEmbedding, summed per trait for the joint model, so unseen codes compose) -> two
 dense layers of ``HIDDEN`` (LeakyReLU 0.2; dropout ``DROPOUT`` between them while training) -> a
 mixture of ``COMPONENTS`` Gaussians with diagonal covariance over the 3 channels (weights, means, log
 standard deviations). Trained by maximum likelihood (Bishop 1994), AdamW 1e-3 with weight decay
@@ -30,13 +30,12 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from . import event_calibration
-from .checkpoint import save_checkpoint
-from .data import labels_for
-from .event_data import checkpoint_meta, training_set
-from .event_sampling import MIN_LOG_STD, NumpyEventMDN
-from .models import LabelEmbedding
-from .sampling import Model
+from ..common.checkpoint import Model, save_checkpoint
+from ..common.embedding import LabelEmbedding
+from ..data.windows import labels_for
+from . import calibration
+from .sampling import MIN_LOG_STD, NumpyEventMDN
+from .training_data import checkpoint_meta, training_set
 
 HIDDEN = 64
 DROPOUT = 0.2
@@ -157,14 +156,14 @@ def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = Tr
         "channels": ["log_duration", "x", "y"],
     }
     tensors = {k: v.detach().numpy() for k, v in model.state_dict().items()}
-    target = event_calibration.landing_spread([segment.events() for segment in prepared.segments])
+    target = calibration.landing_spread([segment.events() for segment in prepared.segments])
     segment_labels = labels_for(np.array([segment.bins for segment in prepared.segments]), config.condition)
     numpy_model = NumpyEventMDN(tensors, architecture)
-    temperature = event_calibration.calibrate(numpy_model, scale.to_json(), segment_labels, target)
+    temperature = calibration.calibrate(numpy_model, scale.to_json(), segment_labels, target)
     architecture["landing_temperature"] = temperature
     log(f"landing temperature x, y {temperature}: the segments' 5 s landing spread x, y {target.round(4).tolist()}")
     segment_events = [segment.events() for segment in prepared.segments]
-    levels = event_calibration.calibrate_levels(
+    levels = calibration.calibrate_levels(
         NumpyEventMDN(tensors, architecture), scale.to_json(), segment_labels, segment_events
     )
     architecture["landing_level_offset"] = levels
@@ -173,8 +172,8 @@ def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = Tr
     meta = checkpoint_meta(prepared, architecture, scale, config.condition, asdict(config))
     coupling = meta["motion"]["blink_coupling"]
     sampled = Model(config.condition, NumpyEventMDN(tensors, meta["architecture"]), None, meta)
-    chosen = segment_labels[np.linspace(0, len(segment_labels) - 1, event_calibration.COUPLING_TRACKS).astype(int)]
-    coupling["probability"] = event_calibration.calibrate_coupling(sampled, chosen, coupling["shift_fraction"])
+    chosen = segment_labels[np.linspace(0, len(segment_labels) - 1, calibration.COUPLING_TRACKS).astype(int)]
+    coupling["probability"] = calibration.calibrate_coupling(sampled, chosen, coupling["shift_fraction"])
     log(f"blink coupling {coupling['probability']}: {coupling['shift_fraction']:.0%} of blinks shift the gaze")
     meta["training_nll"] = round(full, 5)
     if best.weights is not None:

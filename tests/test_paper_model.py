@@ -4,17 +4,17 @@ training with resume, and seamless generation."""
 import numpy as np
 import pytest
 
-from gan.checkpoint import load_checkpoint, save_checkpoint
-from gan.data import labels_for, load_recordings, make_windows
-from gan.generate import MARGIN, OVERLAP, SETTLE, NumpyGenerator, generate_channels
-from gan.normaliser import Normaliser
+from gan.common.checkpoint import load_checkpoint, save_checkpoint
+from gan.data.windows import labels_for, load_recordings, make_windows
+from gan.paper.generate import MARGIN, OVERLAP, SETTLE, NumpyGenerator, generate_channels
+from gan.paper.normaliser import Normaliser
 from gazeexport.core.errors import InputError
 from helpers.tracks import make_hoppe
 
 torch = pytest.importorskip("torch")
 
-from gan import models  # noqa: E402
-from gan.train import TrainConfig, train  # noqa: E402
+from gan.paper import models  # noqa: E402
+from gan.paper.train import TrainConfig, train  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -175,8 +175,8 @@ def test_train_command_and_bad_data(hoppe, tmp_path, capsys):
 
 
 def test_blink_model_follows_the_data(hoppe):
-    from gan import blinks
-    from gan.stats import blinks_per_minute
+    from gan.common import blinks
+    from gan.data.stats import blinks_per_minute
 
     recordings, _ = load_recordings(hoppe)
     windows, bins, _ = make_windows(recordings)

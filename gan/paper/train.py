@@ -5,7 +5,7 @@ spectral norm in the discriminator (both common GAN stabilisers). Adam 1e-4, bet
 batch 64, as the paper. Deterministic for a seed: torch and numpy are seeded, torch runs
 deterministic algorithms, and resuming restores every RNG state.
 
-The blink path is gan.blinks' renewal model, fitted here and stored in the metadata.
+The blink path is gan.common.blinks' renewal model, fitted here and stored in the metadata.
 
 Files in ``out``: ``CONDITION.safetensors`` + ``.json`` (the generator and its metadata: what
 sampling loads) and ``CONDITION.state.safetensors`` + ``.json`` (discriminator, optimisers, RNG
@@ -14,7 +14,6 @@ states: what resume loads), both written every ``checkpoint_every`` epochs and a
 
 from __future__ import annotations
 
-import subprocess
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -24,12 +23,13 @@ from tqdm import tqdm
 
 from gazeexport.core.errors import InputError
 
-from . import blinks, models
-from .checkpoint import load_checkpoint, save_checkpoint
-from .data import labels_for, load_recordings, make_windows
-from .labels import JOINT_CLASSES, LABEL_SCHEME, TRAITS
+from ..common import blinks
+from ..common.checkpoint import git_revision, load_checkpoint, save_checkpoint
+from ..data.labels import JOINT_CLASSES, LABEL_SCHEME, TRAITS
+from ..data.stats import per_bin_stats
+from ..data.windows import class_windows, labels_for, load_recordings, make_windows
+from . import models
 from .normaliser import Normaliser
-from .stats import per_bin_stats
 
 
 @dataclass
@@ -51,17 +51,6 @@ class TrainConfig:
 
 def classes(condition: str) -> int:
     return JOINT_CLASSES if condition == "joint" else 3
-
-
-def class_windows(bins: np.ndarray) -> dict[str, int]:
-    """Training windows per joint class (what a partial OCEAN code draws from)."""
-    classes_, counts = np.unique(labels_for(bins, "joint"), return_counts=True)
-    return {str(int(c)): int(n) for c, n in zip(classes_, counts)}
-
-
-def git_revision() -> str:
-    result = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent)
-    return result.stdout.strip() or "unknown"
 
 
 def _tensors(module: torch.nn.Module, prefix: str) -> dict[str, np.ndarray]:

@@ -12,9 +12,9 @@ Definitions (device units: the view's [0, 1] square; a step is the gaze's move f
   through the glasses' field of view); its amplitude is the distance from the frame before the run
   to the frame after it; a fixation is the time between two consecutive saccades of a window with
   no blink between them;
-- a pupil pulse is a peak or trough that stands at least ``PULSE_MM`` above (below) every value in
-  the ``PULSE_S`` before it and in the ``PULSE_S`` after it, away from blinks: a swell and its return
-  within half a second each way, which slow pupils never make;
+- a pupil pulse (gan.data.stats.pulses) is a peak or trough that stands at least 0.5 mm above (below)
+  every value in the half second before it and in the half second after it, away from blinks: a swell
+  and its return within half a second each way, which slow pupils never make;
 - pupil speed and acceleration are taken over ``PUPIL_RATE_S`` (0.1 s) and ``PUPIL_ACCEL_S`` (0.25 s),
   not from frame to frame: the recordings' diameters jitter by a few hundredths of a millimetre from
   frame to frame even in the animation view (measurement noise no viewer sees, and no target), which a
@@ -32,11 +32,10 @@ import numpy as np
 from gazeexport.core.rates import RATE_HZ
 from gazeexport.core.runs import runs
 
-from .view import animation_view
+from ..data.animation_view import animation_view
+from ..data.stats import PULSE_S, pulses
 
 SACCADE_STEP = 0.03  # device units per frame
-PULSE_MM = 0.5
-PULSE_S = 0.5
 BORDER = 0.02
 STEP_QUANTILES = (25, 50, 75, 90, 95, 99)
 PUPIL_RATE_S = 0.1
@@ -98,27 +97,6 @@ def features(windows: np.ndarray) -> np.ndarray:
     """(W, len(NAMES)) features of (W, T, 4) raw windows on the animation view (module docstring)."""
     view = animation_view(np.asarray(windows, np.float64))
     return np.array([_one(frames) for frames in view]).reshape(len(view), len(NAMES))
-
-
-def pulses(pupil: np.ndarray, usable: np.ndarray | None = None) -> int:
-    """Pupil pulses (module docstring) in a (T,) pupil trace (mm); ``usable`` (T,) bool marks the frames
-    a pulse may stand on (default all)."""
-    pupil = np.asarray(pupil, np.float64)
-    reach = int(PULSE_S * RATE_HZ)
-    if len(pupil) < 2 * reach + 1:
-        return 0
-    windows = np.lib.stride_tricks.sliding_window_view(pupil, 2 * reach + 1)
-    centre = windows[:, reach]
-    before, after = windows[:, :reach], windows[:, reach + 1 :]
-    peak = (centre - before.max(axis=1) >= 0) & (centre - before.min(axis=1) >= PULSE_MM)
-    peak &= (centre - after.max(axis=1) >= 0) & (centre - after.min(axis=1) >= PULSE_MM)
-    trough = (before.min(axis=1) - centre >= 0) & (before.max(axis=1) - centre >= PULSE_MM)
-    trough &= (after.min(axis=1) - centre >= 0) & (after.max(axis=1) - centre >= PULSE_MM)
-    found = np.zeros(len(pupil), bool)
-    found[reach : len(pupil) - reach] = peak | trough
-    if usable is not None:
-        found &= usable
-    return len(runs(found)[0])
 
 
 def _band_shares(values: np.ndarray, bands) -> list[float]:

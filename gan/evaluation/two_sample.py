@@ -8,7 +8,7 @@ halves of the real participants the same test gives the control: what windows dr
 ones score.
 
 - ``boosted``: gradient-boosted trees (scikit-learn's HistGradientBoostingClassifier, the ``eval``
-  extra) on gan.rich_features, with permutation importance on the held-out folds (the accuracy lost
+  extra) on gan.evaluation.rich_features, with permutation importance on the held-out folds (the accuracy lost
   when one feature's values are shuffled among the test windows), so every remaining gap has a name;
 - ``cnn``: a small 1-D convolutional network (torch, the ``train`` extra) on the windows themselves in
   the animation view: x, y, pupil, blink and the frame-to-frame differences of x, y and pupil, each
@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..data.animation_view import animation_view
 from . import rich_features
-from .view import animation_view
 
 FOLDS = 5
 TREES = 200
@@ -74,7 +74,7 @@ def _balanced(a: np.ndarray, b: np.ndarray, rng: np.random.Generator) -> tuple[n
 def boosted(
     a: Windows, b: Windows, seed: int = 0, folds: int = FOLDS, features: tuple[np.ndarray, np.ndarray] | None = None
 ) -> BoostedResult:
-    """Held-out accuracy of boosted trees on gan.rich_features telling a (0) from b (1), with permutation
+    """Held-out accuracy of boosted trees on gan.evaluation.rich_features telling a (0) from b (1), with permutation
     importance; ``features``: the two sides' feature rows when already computed."""
     from sklearn.ensemble import HistGradientBoostingClassifier
 

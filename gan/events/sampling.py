@@ -3,14 +3,14 @@
 The classes re-do the torch models from a checkpoint's tensors (tests hold them equal to
 torch's), and each makes scanpaths of any length that start from the average event
 ``BURN_IN`` sequences (``BURN_IN`` x 16 events) early, so the first kept event is a typical one:
-- ``NumpyEventGenerator`` (gan.event_gan): a chain of generated sequences, each with the
+- ``NumpyEventGenerator`` (gan.events.cgan): a chain of generated sequences, each with the
   previous one's last event as its context;
-- ``NumpyEventMDN`` (gan.event_mdn): one event at a time from the mixture given the ones before,
+- ``NumpyEventMDN`` (gan.events.mdn): one event at a time from the mixture given the ones before,
   each component's x and y standard deviations multiplied by the checkpoint's landing temperature
-  (gan.event_calibration; 1 where the checkpoint has none); a landing point outside the view is
+  (gan.events.calibration; 1 where the checkpoint has none); a landing point outside the view is
   drawn again from the whole mixture, up to ``REDRAWS`` times: the mixture truncated to the view.
 Events are decoded with the checkpoint's scale: durations kept within [1 frame,
-``MAX_FIXATION_S``], landing points within the view. gan.render turns them into frames, with the
+``MAX_FIXATION_S``], landing points within the view. gan.events.render turns them into frames, with the
 checkpoint's pupil level for the label (``pupil_offset``) and blinks from its blink model.
 """
 
@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import blinks, render
-from .generate import embed_labels, label_digits
+from ..common import blinks
+from ..common.embedding_numpy import embed_labels, label_digits
+from . import render
 from .scanpath import RATE_HZ
 
-MIN_LOG_STD = -4.0  # the smallest log standard deviation of a mixture component (gan.event_mdn uses it too)
+MIN_LOG_STD = -4.0  # the smallest log standard deviation of a mixture component (gan.events.mdn uses it too)
 REDRAWS = 4
 
 BURN_IN = 2
@@ -53,7 +54,7 @@ def additive_fit(labels: np.ndarray, values: np.ndarray, traits: int) -> np.ndar
 
 
 def pupil_offset(pupil: dict, label: int) -> float:
-    """The label's mean slow pupil level (mm) under the checkpoint's additive fit (gan.event_data.fit_pupil),
+    """The label's mean slow pupil level (mm) under the checkpoint's additive fit (gan.events.training_data.fit_pupil),
     held to the trained codes' levels where the checkpoint records them."""
     level = float(bin_design(np.array([label]), pupil["traits"])[0] @ np.array(pupil["offset_mm"]))
     bounds = pupil.get("code_level_range_mm")
@@ -157,7 +158,7 @@ class NumpyEventMDN:
     ) -> np.ndarray:
         """(B, n, 3) raw fixation events per label, lasting at least ``seconds`` in each row; ``temperature``:
         the [x, y] landing temperature (default the checkpoint's). The checkpoint's landing level offset
-        (gan.event_calibration.calibrate_levels), where it has one, moves each row's landings by its label's
+        (gan.events.calibration.calibrate_levels), where it has one, moves each row's landings by its label's
         additive term after the chain has drawn them, reflected into the view."""
         labels = np.asarray(labels)
         context = np.zeros((len(labels), self.order, 3))
@@ -202,7 +203,7 @@ def _mlp(t: dict, h: np.ndarray) -> np.ndarray:
 
 
 def _pupil(model, label: int) -> dict:
-    """The checkpoint's pupil fit with the label's level (``level_mm``), as gan.render takes it."""
+    """The checkpoint's pupil fit with the label's level (``level_mm``), as gan.events.render takes it."""
     return model.meta["pupil"] | {"level_mm": pupil_offset(model.meta["pupil"], label)}
 
 

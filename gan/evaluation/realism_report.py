@@ -3,8 +3,8 @@
 Used by ``gazeexport evaluate`` (gan.evaluation) and ``benchmarks/realism.py``. A source is
 (raw windows, their (n, 5) bins); a source without personality (the procedural baseline) gets
 the bins of random real windows, so its per-bin cells compare it with every bin. The source
-named ``baseline`` is what the event distances count against. All measures are gan.realism's,
-on the animation view, but the two-sample test: gan.two_sample's boosted trees on gan.rich_features,
+named ``baseline`` is what the event distances count against. All measures are realism's (gan.evaluation),
+on the animation view, but the two-sample test: two_sample's boosted trees on rich_features,
 against each real reference (``bridged``: the windows compared everywhere else, losses up to 0.2 s
 bridged; ``well-tracked``: windows with no loss, when given), folded by participant, with the
 real-vs-real control (two halves of the reference's participants) beside it. Each synthetic window is
@@ -18,12 +18,12 @@ import numpy as np
 
 from gazeexport.core.errors import InputError
 
+from ..data.saccades import MEASURES
+from ..data.windows import WELL_TRACKED, make_windows
 from . import rich_features, two_sample
-from .data import WELL_TRACKED, make_windows
-from .events import MEASURES
 from .realism import event_distances, main_sequence, peak_speed, per_bin_summary, real_floor, realism, saccades
 
-REALISM_ROWS = {  # gan.realism.realism key -> row label
+REALISM_ROWS = {  # gan.evaluation.realism.realism key -> row label
     "border": "border (fraction of frames within 0.02 of an edge)",
     "spread_x": "spread x (median per-window std, device)",
     "spread_y": "spread y (median per-window std, device)",

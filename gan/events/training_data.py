@@ -1,12 +1,12 @@
-"""Training data and checkpoint metadata shared by the event models (gan.event_gan, gan.event_mdn).
+"""Training data and checkpoint metadata shared by the event models (gan.events.cgan, gan.events.mdn).
 
-``prepare`` reads the data set once: the cleaned recordings (gan.data), their segments and
-fixation events (gan.scanpath), runs of consecutive events for training, and the blink-aware
+``prepare`` reads the data set once: the cleaned recordings (gan.data.windows), their segments and
+fixation events (gan.events.scanpath), runs of consecutive events for training, and the blink-aware
 windows the blink model and per-bin statistics are fitted on. ``EventScale`` maps raw events
 (duration s, x, y device space) to model channels: log duration standardised, x and
-y as 2v - 1. ``fit_pupil`` fits the slow pupil level (gan.scanpath.Segment.slow_pupil, every
+y as 2v - 1. ``fit_pupil`` fits the slow pupil level (gan.events.scanpath.Segment.slow_pupil, every
 ``PUPIL_STEP`` frames) as the label's mean (a least-squares intercept plus one term per trait and
-bin, gan.event_sampling.additive_fit: the same additive form as the label embedding, so every code has a level)
+bin, gan.events.sampling.additive_fit: the same additive form as the label embedding, so every code has a level)
 plus a deviation in two parts. Within a segment, the deviation wanders as a stationary AR(1)
 process whose spread and time constant are least-squares fitted to the segments' typical changes
 over ``WANDER_LAGS_S`` (2-8 s: the level is a 1 s mean, so shorter lags see its smoothing), robustly:
@@ -32,12 +32,13 @@ import numpy as np
 
 from gazeexport.core.errors import InputError
 
-from . import blinks, scanpath
-from .data import DataSummary, Recording, labels_for, load_recordings, make_windows
-from .event_sampling import additive_fit, bin_design
-from .labels import JOINT_CLASSES, LABEL_SCHEME, TRAITS
-from .stats import per_bin_stats
-from .train import class_windows, git_revision
+from ..common import blinks
+from ..common.checkpoint import git_revision
+from ..data.labels import JOINT_CLASSES, LABEL_SCHEME, TRAITS
+from ..data.stats import per_bin_stats
+from ..data.windows import DataSummary, Recording, class_windows, labels_for, load_recordings, make_windows
+from . import scanpath
+from .sampling import additive_fit, bin_design
 
 PUPIL_STEP = 30
 WANDER_LAGS_S = (2.0, 4.0, 8.0)

@@ -1,20 +1,20 @@
 """Scanpaths: the recordings as sequences of fixations, and the in-event motion the renderer needs.
 
-Everything is measured on the animation view (gan.view) of the cleaned recordings (gan.data),
-cut into segments at every tracker loss (the span rule ``SPAN_RULE_S``, gan.data.WELL_TRACKED: a loss
+Everything is measured on the animation view (gan.data.animation_view) of the cleaned recordings (gan.data.windows),
+cut into segments at every tracker loss (the span rule ``SPAN_RULE_S``, gan.data.windows.WELL_TRACKED: a loss
 ends a segment and is never bridged, since a bridged loss is a straight line the eye never drew and
 losses cluster where the eyes move fast or far; only the data's 50-500 ms blinks are bridged), each
 segment at least ``MIN_SEGMENT_S``:
 
-- Detector (the one gan.events uses, at 60 Hz): a step faster than ``SACCADE_DEG_S`` (angle
+- Detector (the one gan.data.saccades uses, at 60 Hz): a step faster than ``SACCADE_DEG_S`` (angle
   between consecutive gaze rays) belongs to a saccade; a saccade runs from the frame before its
   first fast step to its landing frame; a fixation from a landing frame to the next saccade's
-  first frame. Blinks are the data's own ``Blink`` runs (gan.data keeps 50-500 ms ones).
+  first frame. Blinks are the data's own ``Blink`` runs (gan.data.windows keeps 50-500 ms ones).
 - Fixation events, in order: duration (s, landing frame to next saccade start) and landing
   point (x, y device space, the view's gaze at the landing frame). ``sequences`` cuts them into
   training sequences. The pupil is not an event property: its slow level (``slow_pupil``, the
   view's pupil through a centred ``PUPIL_LEVEL_S`` mean) drifts over seconds regardless of
-  where the eyes land (gan.event_data fits it per personality).
+  where the eyes land (gan.events.training_data fits it per personality).
 - In-fixation motion (``fit_motion``): the gaze's frame-to-frame velocity (deg/frame, yaw and
   pitch) inside fixations away from blinks, as an AR(1) process per axis with the residuals'
   empirical quantiles (heavy tails: micro-saccades), and how much its scale varies between
@@ -24,7 +24,7 @@ segment at least ``MIN_SEGMENT_S``:
   (``fit_toward_next``: real eyes cover about a fifth of the way between landing points by
   drift, so a saccade is shorter than the jump between them);
   the pupil's fluctuation around its slow level (hippus) as its amplitude spectrum and robust
-  spread (``hippus_fit``: gan.render draws Gaussian noise with that spectrum, so its smoothness
+  spread (``hippus_fit``: gan.events.render draws Gaussian noise with that spectrum, so its smoothness
   and strength are the recordings'), up to ``PUPIL_SIGNAL_HZ`` only: above it the recordings'
   pupil is the tracker's measurement noise (raw well-tracked windows, mean periodogram: 1.2 at
   4-6 Hz, 0.47 at 8-12 Hz, then flat at 0.2-0.3 from 12 to 30 Hz, against 146 at 0.2-0.5 Hz), which
@@ -42,10 +42,11 @@ import numpy as np
 from gazeexport.core.gaze import device_to_angles
 from gazeexport.core.runs import runs
 
-from . import noise, rich_features
-from .data import WELL_TRACKED
-from .events import RATE_HZ, SACCADE_DEG_S, gaze_directions, row_runs, step_speed
-from .view import MEDIAN_FRAMES, PUPIL_MEAN_FRAMES, animation_view, running_mean, running_median
+from ..data import stats
+from ..data.animation_view import MEDIAN_FRAMES, PUPIL_MEAN_FRAMES, animation_view, running_mean, running_median
+from ..data.saccades import RATE_HZ, SACCADE_DEG_S, gaze_directions, row_runs, step_speed
+from ..data.windows import WELL_TRACKED
+from . import noise
 
 SPAN_RULE_S = WELL_TRACKED
 MIN_SEGMENT_S = 5.0
@@ -91,7 +92,7 @@ def fixation_spans(frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def segments(recordings, max_bridged_s: float = SPAN_RULE_S) -> list[Segment]:
-    """The recordings (gan.data.Recording) cut at every loss longer than ``max_bridged_s``, in the animation
+    """The recordings (gan.data.windows.Recording) cut at every loss longer than ``max_bridged_s``, in the animation
     view, with their fixations."""
     result = []
     for recording in recordings:
@@ -168,7 +169,7 @@ def hippus_fit(residuals: list[np.ndarray], near_blinks: list[np.ndarray], pulse
     the pupil 2.3 times more from frame to frame than the recordings do; with the robust one, its
     large steps were missing.) Spectrum and spread are then calibrated through the view
     (``_through_the_view``), and the scale mixture's spread is lowered until the rendered hippus pulses
-    (gan.rich_features.pulses: a swell or dip of 0.5 mm and back within half a second) no more often
+    (gan.data.stats.pulses: a swell or dip of 0.5 mm and back within half a second) no more often
     than ``pulses_per_min``, the recordings' rate: the plain spread's tails come mostly from the
     recordings' slow light responses, which a symmetric scale mixture turns into pulses."""
     chunks = [
@@ -235,7 +236,7 @@ def _through_the_view(amplitude, std: float, log_scale_sd: float, power: np.ndar
         amplitude /= max(amplitude.max(), 1e-300)
         std *= robust / max(_robust_spread(chunks.ravel()), 1e-12)
     minutes = CALIBRATION_FRAMES / RATE_HZ / 60
-    return amplitude, std, rich_features.pulses(viewed) / minutes
+    return amplitude, std, stats.pulses(viewed) / minutes
 
 
 def _robust_spread(values: np.ndarray) -> float:
@@ -307,8 +308,8 @@ def fit_motion(parts: list[Segment]) -> dict:
                 drift["yaw"].append(steps[:, 0])
                 drift["pitch"].append(steps[:, 1])
         residuals.append(frames[:, 2] - segment.slow_pupil())
-        away = ~near_blink(blink, int(rich_features.PULSE_S * RATE_HZ))
-        pulses += rich_features.pulses(frames[:, 2], away)
+        away = ~near_blink(blink, int(stats.PULSE_S * RATE_HZ))
+        pulses += stats.pulses(frames[:, 2], away)
         pulse_frames += int(away.sum())
         near_blinks.append(near_blink(blink, BLINK_MARGIN))
         starts, stops = runs(blink)
