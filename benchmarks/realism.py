@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gan.data.labels import JOINT
 from gan.data.windows import labels_for, load_recordings, make_windows
 from gan.evaluation import baseline
 from gan.evaluation.realism_report import compare, markdown, well_tracked_reference
@@ -59,7 +60,7 @@ def synthetic_sets(args, recordings, real, bins, clock: Clock) -> dict[str, tupl
         rng = np.random.default_rng([args.seed, 1 + index])
         model = load_model(folder / "joint")
         drawn = bins[rng.integers(len(bins), size=args.windows)]
-        sets[name] = (sample_windows(model, labels_for(drawn, "joint"), rng), drawn)
+        sets[name] = (sample_windows(model, labels_for(drawn, JOINT), rng), drawn)
         clock.lap(f"sampling {name} ({args.windows} windows)")
     rng = np.random.default_rng([args.seed, 0])
     fitted = baseline.fit(recordings, real)

@@ -101,11 +101,12 @@ def main() -> None:
     try:
         import torch
 
+        from gan.data.labels import JOINT
         from gan.paper.models import Generator
     except ImportError:
         print(f"1000 windows: numpy {numpy_s:.2f} s (torch not installed)")
         return
-    generator = Generator("joint")
+    generator = Generator(JOINT)
     generator.load_state_dict({k: torch.from_numpy(v.copy()) for k, v in model.generator.t.items()})
     generator.eval()
     start = time.perf_counter()

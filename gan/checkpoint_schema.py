@@ -19,7 +19,7 @@ from gazeexport.core.errors import InputError
 
 from .common.blinks import MAX_BLINK_FRAMES, MAX_RATE_PER_MIN, SHAPE_RANGE
 from .common.checkpoint import Count
-from .data.labels import JOINT_CLASSES, TRAITS
+from .data.labels import JOINT_CLASSES, TRAITS, Conditioning
 from .paper.generate import MARGIN, OVERLAP
 
 
@@ -37,11 +37,15 @@ def _size(high: int) -> type:
 
 
 class _Architecture(Struct):
-    condition: Literal["joint", "O", "C", "E", "A", "N"]
+    condition: Literal["joint", "O", "C", "E", "A", "N"]  # stored as its name (gan.data.labels.CONDITIONINGS)
     classes: int
 
+    @property
+    def conditioning(self) -> Conditioning:
+        return Conditioning(self.condition)
+
     def __post_init__(self) -> None:
-        wanted = JOINT_CLASSES if self.condition == "joint" else 3
+        wanted = self.conditioning.classes
         if self.classes != wanted:
             raise ValueError(f"a {self.condition} model has {wanted} classes, not {self.classes}")
 
@@ -56,7 +60,7 @@ class EventMDNArchitecture(_Architecture, tag_field="model", tag="event-mdn"):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        rows = 1 + 3 * (5 if self.condition == "joint" else 1)
+        rows = 1 + 3 * self.conditioning.traits
         if self.landing_level_offset is not None and len(self.landing_level_offset) != rows:
             raise ValueError(
                 f"landing_level_offset has {len(self.landing_level_offset)} rows; a {self.condition} model takes {rows}"
@@ -197,7 +201,8 @@ class Checkpoint(Struct):
     normaliser: Normaliser | None = None
 
     def __post_init__(self) -> None:
-        joint = self.architecture.condition == "joint"
+        conditioning = self.architecture.conditioning
+        joint = conditioning.is_joint
         needed = ("normaliser",) if isinstance(self.architecture, PaperArchitecture) else ("scale", "motion", "pupil")
         missing = [name for name in needed if getattr(self, name) is None]
         if missing:
@@ -209,7 +214,7 @@ class Checkpoint(Struct):
                 if joint
                 else "a trait model's blinks need rate_per_bin, no log_rate"
             )
-        if self.pupil is not None and self.pupil.traits != (len(TRAITS) if joint else 1):
+        if self.pupil is not None and self.pupil.traits != conditioning.traits:
             raise ValueError(f"pupil.traits is {self.pupil.traits} in a {self.architecture.condition} model")
 
 

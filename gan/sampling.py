@@ -29,7 +29,7 @@ from gazeexport.core.track import GazeTrack
 from .checkpoint_schema import check_model
 from .common import blinks
 from .common.checkpoint import Model, load_checkpoint
-from .data.labels import Condition, choose_condition, parse_code
+from .data.labels import JOINT, Conditioning, LabelChoice, choose_label, parse_code
 from .events import sampling as event_sampling
 from .events.sampling import NumpyEventGenerator, NumpyEventMDN
 from .paper.generate import NumpyGenerator, generate_channels
@@ -79,12 +79,12 @@ def load_model(path: Path) -> Model:
     return Model(architecture["condition"], generator, normaliser, meta)
 
 
-def load_named(choice: str | Path | None, name: str, code: str) -> Model:
-    """Model ``name`` ("joint" or a trait) from a shipped set (``model_path``), a checkpoint
+def load_named(choice: str | Path | None, conditioning: Conditioning, code: str) -> Model:
+    """The model of ``conditioning`` (joint or a trait's) from a shipped set (``model_path``), a checkpoint
     folder or one checkpoint; InputError when a single checkpoint is another model."""
-    path = model_path(choice)
+    path, name = model_path(choice), conditioning.name
     model = load_model(path / name if path.is_dir() else path)
-    if model.name != name:
+    if model.conditioning != conditioning:
         raise InputError(f"{path} is the {model.name} model; code {code} needs the {name} model")
     return model
 
@@ -92,7 +92,7 @@ def load_named(choice: str | Path | None, name: str, code: str) -> Model:
 @dataclass(frozen=True)
 class Sampled:
     track: GazeTrack  # 60 Hz, time from 0
-    condition: Condition  # the model, label and full code that made it
+    choice: LabelChoice  # the model, label and full code that made it
     unseen_note: str | None = None  # one line when the joint code is none of the data's codes
     clean: bool = False  # Model.tracks_are_clean of the model that made it
     family: str = ""  # Model.family of the model that made it
@@ -101,7 +101,7 @@ class Sampled:
 def unseen_note(model: Model, label: int, code: str) -> str | None:
     """One line saying how a joint model treats ``code`` when it is none of the codes it was trained on,
     else None."""
-    if model.name != "joint" or label in model.class_windows:
+    if not model.conditioning.is_joint or label in model.class_windows:
         return None
     held = model.meta["blinks"].get("rate_range_per_min")
     line = f"{code} is none of the {len(model.class_windows)} codes the model was trained on: composed from its bins"
@@ -120,12 +120,12 @@ def sample_code(
     same track. What gazeexport sample writes."""
     bins = parse_code(code)
     given = code.strip().upper()
-    joint = load_named(model, "joint", given) if sum(b is not None for b in bins) != 1 else None
-    condition = choose_condition(bins, joint.class_windows if joint else {}, np.random.default_rng(seed))
-    chosen = joint or load_named(model, condition.model, condition.code)
-    track = sample(chosen, condition.label, duration_s, seed, loop)
-    note = unseen_note(chosen, condition.label, condition.code)
-    return Sampled(track, condition, note, chosen.tracks_are_clean, chosen.family)
+    joint = load_named(model, JOINT, given) if sum(b is not None for b in bins) != 1 else None
+    choice = choose_label(bins, joint.class_windows if joint else {}, np.random.default_rng(seed))
+    chosen = joint or load_named(model, choice.conditioning, choice.code)
+    track = sample(chosen, choice.label, duration_s, seed, loop)
+    note = unseen_note(chosen, choice.label, choice.code)
+    return Sampled(track, choice, note, chosen.tracks_are_clean, chosen.family)
 
 
 def sample(model: Model, label: int, duration_s: float, seed: int, loop: bool = False) -> GazeTrack:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from gan.data.labels import TRAITS
+from gan.data.labels import CONDITIONINGS
 from gazeexport import __version__
 from gazeexport.core.errors import InputError
 from gazeexport.core.limits import MAX_TRACK_S
@@ -251,7 +251,7 @@ def sample(
 @_data_option
 @click.option(
     "--condition",
-    type=click.Choice(["joint", *TRAITS]),
+    type=click.Choice(CONDITIONINGS),
     default="joint",
     show_default=True,
     help="One joint model (243 classes) or one trait's model.",

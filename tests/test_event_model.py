@@ -5,6 +5,7 @@ import pytest
 import torch
 
 from gan.common.checkpoint import Model
+from gan.data.labels import JOINT, Conditioning
 from gan.events import calibration, noise, render, scanpath
 from gan.events.cgan import EventGenerator
 from gan.events.mdn import COMPONENTS, ORDER, EventMDN
@@ -39,7 +40,7 @@ def motion(drift: float = 0.02, coupling: float = 0.5, toward: float = 0.5) -> d
 
 def tiny_mdn(seed: int = 0) -> Model:
     torch.manual_seed(seed)
-    network = EventMDN("joint")
+    network = EventMDN(JOINT)
     tensors = {k: v.detach().numpy() for k, v in network.state_dict().items()}
     architecture = {
         "model": "event-mdn",
@@ -72,7 +73,7 @@ def test_fixation_events_from_known_saccades():
 
 def test_numpy_event_models_equal_torch():
     torch.manual_seed(1)
-    mdn, gan = EventMDN("joint").eval(), EventGenerator("O")  # eval: no dropout, as a checkpoint is used
+    mdn, gan = EventMDN(JOINT).eval(), EventGenerator(Conditioning("O"))  # eval: no dropout, as a checkpoint is used
     context, labels = torch.randn(7, ORDER, 3), torch.arange(7) * 30
     logits, means, log_std = mdn(context, labels)
     ours = NumpyEventMDN(
@@ -255,7 +256,7 @@ def test_pupil_level_follows_the_bins_and_parts_a_clip_offset_from_the_wander_wi
         frames = np.zeros((3600, 4))
         frames[:, 2] = 2.5 + 0.5 * b + offset + slow_noise(4.0, 0.2, 3600, rng)  # wandering 0.2 mm, 4 s
         parts.append(Segment(number, (b, 0, 0, 0, 0), frames, np.zeros(0, int), np.zeros(0, int)))
-    fit = fit_pupil(parts, "O")
+    fit = fit_pupil(parts, Conditioning("O"))
     np.testing.assert_allclose([pupil_offset(fit, b) for b in range(3)], [2.5, 3.0, 3.5], atol=0.25)
     assert 2.5 < fit["wander_tau_s"] < 6.5 and 0.15 < fit["wander_sd_mm"] < 0.25
     assert 0.28 < fit["clip_offset_sd_mm"] < 0.52

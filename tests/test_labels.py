@@ -3,7 +3,18 @@
 import numpy as np
 import pytest
 
-from gan.data.labels import choose_condition, class_bins, code, file_bins_to_ocean, joint_class, parse_code
+from gan.data.labels import (
+    CONDITIONINGS,
+    JOINT,
+    TRAITS,
+    Conditioning,
+    choose_label,
+    class_bins,
+    code,
+    file_bins_to_ocean,
+    joint_class,
+    parse_code,
+)
 from gazeexport.core.errors import InputError
 
 
@@ -28,14 +39,28 @@ def test_parse_codes():
             parse_code(bad)
 
 
-def test_conditions():
+def test_a_conditioning_carries_its_trait_and_class_counts():
+    assert (JOINT.name, JOINT.is_joint, JOINT.traits, JOINT.classes) == ("joint", True, 5, 243)
+    assert Conditioning.parse("joint") == JOINT and Conditioning.parse(JOINT) is JOINT
+    for index, trait in enumerate(TRAITS):
+        one = Conditioning.parse(trait)
+        assert (one.is_joint, one.traits, one.classes, one.trait, str(one)) == (False, 1, 3, index, trait)
+    assert [Conditioning(name).name for name in CONDITIONINGS] == ["joint", *TRAITS]
+    with pytest.raises(ValueError):
+        JOINT.trait  # noqa: B018  (the joint model has no one trait)
+    for bad in ("Joint", "o", "OC", "", " E", None, 5):
+        with pytest.raises(InputError, match="condition must be joint or one of O, C, E, A, N"):
+            Conditioning.parse(bad)
+
+
+def test_label_choices():
     rng = np.random.default_rng(0)
     windows = {joint_class((2, 1, 0, 2, 0)): 10, joint_class((2, 0, 0, 0, 0)): 30, joint_class((0, 0, 0, 0, 0)): 5}
-    full = choose_condition(parse_code("HMLHL"), windows, rng)
-    assert (full.model, full.label, full.code) == ("joint", joint_class((2, 1, 0, 2, 0)), "HMLHL")
-    single = choose_condition(parse_code("??H??"), windows, rng)
-    assert (single.model, single.label, single.code) == ("E", 2, "??H??")
-    drawn = [choose_condition(parse_code("H?L??"), windows, np.random.default_rng(s)).code for s in range(200)]
+    full = choose_label(parse_code("HMLHL"), windows, rng)
+    assert (full.conditioning, full.label, full.code) == (JOINT, joint_class((2, 1, 0, 2, 0)), "HMLHL")
+    single = choose_label(parse_code("??H??"), windows, rng)
+    assert (single.conditioning, single.label, single.code) == (Conditioning("E"), 2, "??H??")
+    drawn = [choose_label(parse_code("H?L??"), windows, np.random.default_rng(s)).code for s in range(200)]
     assert set(drawn) == {"HMLHL", "HLLLL"} and 0.6 < drawn.count("HLLLL") / 200 < 0.9  # 30:10 by windows
-    unseen = choose_condition(parse_code("L?H??"), windows, np.random.default_rng(1))
+    unseen = choose_label(parse_code("L?H??"), windows, np.random.default_rng(1))
     assert unseen.code[0] == "L" and unseen.code[2] == "H" and "?" not in unseen.code

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from gan.common.checkpoint import load_checkpoint, save_checkpoint
+from gan.data.labels import JOINT, Conditioning
 from gan.data.windows import labels_for, load_recordings, make_windows
 from gan.paper.generate import MARGIN, OVERLAP, SETTLE, NumpyGenerator, generate_channels
 from gan.paper.normaliser import Normaliser
@@ -32,7 +33,7 @@ def test_windows_are_blink_aware(hoppe):
     assert windows[..., 3].sum() > 0 and windows[..., :2].max() <= 1  # blinks kept, gaze in range
     with pytest.raises(InputError, match="no window passes"):
         make_windows(recordings, length=300, stride=60, strict=True)  # every window has a zero-pupil blink
-    assert labels_for(bins, "joint")[0] == 2 * 81 + 1 * 27 + 1 * 9 and labels_for(bins, "E")[0] == 1
+    assert labels_for(bins, JOINT)[0] == 2 * 81 + 1 * 27 + 1 * 9 and labels_for(bins, Conditioning("E"))[0] == 1
 
 
 def test_normaliser_round_trip():
@@ -50,7 +51,7 @@ def test_normaliser_round_trip():
 @pytest.mark.parametrize("condition, classes", [("joint", 243), ("E", 3)])
 def test_numpy_generator_equals_torch(condition, classes):
     torch.manual_seed(3)
-    generator = models.Generator(condition)
+    generator = models.Generator(Conditioning(condition))
     for norm in (generator.norm1, generator.norm2):  # non-trivial running statistics
         norm.running_mean.uniform_(-0.5, 0.5)
         norm.running_var.uniform_(0.5, 2.0)
@@ -180,11 +181,11 @@ def test_blink_model_follows_the_data(hoppe):
 
     recordings, _ = load_recordings(hoppe)
     windows, bins, _ = make_windows(recordings)
-    for condition, label in (("N", 0), ("joint", labels_for(bins, "joint")[0])):
-        model = blinks.fit(recordings, windows, bins, condition)
+    for conditioning, label in ((Conditioning("N"), 0), (JOINT, labels_for(bins, JOINT)[0])):
+        model = blinks.fit(recordings, windows, bins, conditioning)
         rng = np.random.default_rng(0)
         flags = np.stack([blinks.sample(model, int(label), 300, rng) for _ in range(2000)])
-        real = blinks_per_minute(windows[labels_for(bins, condition) == label, :, 3])
+        real = blinks_per_minute(windows[labels_for(bins, conditioning) == label, :, 3])
         assert blinks_per_minute(flags) == pytest.approx(real, rel=0.1)  # 20 per minute here
         starts = np.flatnonzero(np.diff(flags[0].astype(int)) == 1)
         assert np.all(np.diff(starts) > 6)  # blinks never overlap

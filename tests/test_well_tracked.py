@@ -9,7 +9,7 @@ import pytest
 from gan.common import blinks
 from gan.data import stats
 from gan.data.animation_view import animation_view
-from gan.data.labels import JOINT_CLASSES, class_bins, joint_class
+from gan.data.labels import JOINT, JOINT_CLASSES, class_bins, joint_class
 from gan.data.windows import WELL_TRACKED, Recording, load_recordings, make_windows
 from gan.events import render, scanpath
 from gan.events.sampling import pupil_offset
@@ -58,7 +58,7 @@ def test_blink_durations_come_from_blinks_clear_of_losses(tmp_path):
     root = make_hoppe(tmp_path / "hoppe", {1: (1, 1, 1, 1, 1), 2: (3, 3, 3, 3, 3)}, samples=3000)
     recordings, _ = load_recordings(root)
     windows, bins, _ = make_windows(recordings)
-    fitted = blinks.fit(recordings, windows, bins, "joint")
+    fitted = blinks.fit(recordings, windows, bins, JOINT)
     histogram = np.array(fitted["durations_frames"])
     assert np.flatnonzero(histogram).tolist() == [6]  # the data's 100 ms blinks; none next to the 1 s loss
     # the blink inside the 1 s loss (600-660) is not counted; the others are more than CLEAR_OF_LOSS_S from it
@@ -83,7 +83,7 @@ def test_the_fit_records_the_trained_codes_rate_range():
         for onset in rng.choice(np.arange(10, 290, 20), 1 if k < 200 else 3, replace=False):
             windows[k, onset : onset + 6, 3] = 1
     recording = Recording(0, (1, 1, 1, 1, 1), windows[:2].reshape(-1, 4), *(np.zeros(600, bool),) * 3)
-    fitted = blinks.fit([recording], windows, bins, "joint")
+    fitted = blinks.fit([recording], windows, bins, JOINT)
     low, high = fitted["rate_range_per_min"]
     assert low == pytest.approx(12.0, rel=0.02) and high == pytest.approx(36.0, rel=0.02)
     assert blinks.rate(fitted, joint_class((2, 2, 2, 2, 0))) <= high  # an unseen mix stays within
@@ -99,7 +99,7 @@ def test_a_pupil_level_is_held_to_the_trained_codes_range():
 
 
 def test_the_shipped_default_keeps_every_code_inside_its_data():
-    model = load_named(None, "joint", "HMLHL")
+    model = load_named(None, JOINT, "HMLHL")
     low, high = model.meta["blinks"]["rate_range_per_min"]
     trained = [blinks.rate(model.meta["blinks"], label) for label in model.class_windows]
     assert min(trained) == pytest.approx(low, abs=1e-3) and max(trained) == pytest.approx(high, abs=1e-3)
@@ -128,7 +128,7 @@ def test_pulses_counts_a_swell_and_return_but_not_a_slow_drift():
 def test_the_default_pupil_does_not_pulse():
     """Over 4 codes x 2 min the shipped default's pupil, as a viewer sees it, pulses no more often than twice
     the recordings' well-tracked segments do (0.65 per minute, measured by gan.events.scanpath.fit_motion's data)."""
-    model = load_named(None, "joint", "LHHLH")
+    model = load_named(None, JOINT, "LHHLH")
     count, minutes = 0, 0.0
     for seed, code in enumerate(((0, 2, 2, 0, 2), (2, 1, 0, 2, 0), (1, 1, 1, 1, 1), (2, 2, 2, 2, 2))):
         track = sample(model, joint_class(code), 120.0, seed)
@@ -145,7 +145,7 @@ def test_the_default_pupil_does_not_shimmer():
     """The shipped default's pupil keeps under 1 % of its power above gan.events.scanpath.PUPIL_SIGNAL_HZ's 8 Hz,
     where the recordings' pupil is the tracker's measurement noise (a hippus copying that noise put 5-7 %
     there, and moved the pupil by the renderer's 0.1 mm bound on 1 % of frames)."""
-    model = load_named(None, "joint", "LHHLH")
+    model = load_named(None, JOINT, "LHHLH")
     frequency = np.fft.rfftfreq(scanpath.SPECTRUM_FRAMES, 1 / RATE_HZ)
     for seed, code in enumerate(((0, 2, 2, 0, 2), (2, 1, 0, 2, 0), (1, 1, 1, 1, 1), (2, 2, 2, 2, 2))):
         pupil = np.asarray(sample(model, joint_class(code), 120.0, seed).pupil_mm)

@@ -27,7 +27,7 @@ import numpy as np
 from gazeexport.core.rates import RATE_HZ
 from gazeexport.core.runs import runs
 
-from ..data.labels import TRAITS, class_bins
+from ..data.labels import TRAITS, Conditioning, class_bins
 from ..data.stats import blinks_per_minute
 
 RIDGE = 1e-2
@@ -48,7 +48,7 @@ def _design(bins: np.ndarray) -> np.ndarray:
     return np.stack(columns, axis=1)
 
 
-def fit(recordings, windows: np.ndarray, bins: np.ndarray, condition: str) -> dict:
+def fit(recordings, windows: np.ndarray, bins: np.ndarray, conditioning: Conditioning) -> dict:
     """Blink model parameters from the recordings (intervals, durations) and training windows (rates)."""
     intervals, durations = [], []
     margin = int(CLEAR_OF_LOSS_S * RATE_HZ)
@@ -67,13 +67,13 @@ def fit(recordings, windows: np.ndarray, bins: np.ndarray, condition: str) -> di
     onsets = (windows[:, 0, 3] > 0.5) + np.sum((windows[:, 1:, 3] > 0.5) & (windows[:, :-1, 3] <= 0.5), axis=1)
     minutes = windows.shape[1] / RATE_HZ / 60.0
     model = {"interval_shape": round(shape, 4), "durations_frames": np.bincount(durations).tolist()}
-    if condition == "joint":
+    if conditioning.is_joint:
         weights = _poisson_fit(_design(bins), onsets, minutes)
         trained = np.exp(_design(np.unique(bins, axis=0)) @ weights)  # the rate of every code the windows hold
         model["log_rate"] = weights.round(6).tolist()
         model["rate_range_per_min"] = [round(float(trained.min()), 4), round(float(trained.max()), 4)]
     else:
-        column = bins[:, TRAITS.index(condition)]
+        column = bins[:, conditioning.trait]
         model["rate_per_bin"] = [
             round(blinks_per_minute(windows[column == b, :, 3]), 4) if np.any(column == b) else None for b in range(3)
         ]

@@ -30,6 +30,8 @@ from gazeexport.core.files import read_regular, shown
 from gazeexport.core.json_text import parse_json
 from gazeexport.core.limits import MAX_ASSET_FILE_BYTES, MAX_JSON_BYTES
 
+from ..data.labels import Conditioning
+
 FORMAT = "gazeexport-gan/1"
 EVENT_KINDS = ("event-mdn", "event-cgan")  # architecture.model of the event models (the other: durupinar-cgan-1d)
 # architecture.model -> how logs name the kind of network
@@ -42,11 +44,15 @@ TensorShapes = dict[str, list[Count]]
 
 @dataclass(frozen=True)
 class Model:
-    name: str  # "joint" or a trait letter
+    name: str  # its conditioning's name: "joint" or a trait letter
     # gan.paper.generate.NumpyGenerator, or gan.events.sampling's NumpyEventGenerator or NumpyEventMDN
     generator: object
     normaliser: object | None  # the paper model's channel scale, gan.paper.normaliser.Normaliser (None: event model)
     meta: dict
+
+    @property
+    def conditioning(self) -> Conditioning:
+        return Conditioning.parse(self.name)
 
     @property
     def is_event_model(self) -> bool:

@@ -12,13 +12,15 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from ..data.labels import Conditioning
+
 EMBEDDING = 50
 
 
 class LabelEmbedding(nn.Module):
-    def __init__(self, condition: str):
+    def __init__(self, conditioning: Conditioning):
         super().__init__()
-        self.traits = 5 if condition == "joint" else 1
+        self.traits = conditioning.traits
         self.tables = nn.ModuleList(nn.Embedding(3, EMBEDDING) for _ in range(self.traits))
 
     def forward(self, labels: torch.Tensor) -> torch.Tensor:

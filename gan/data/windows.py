@@ -24,7 +24,7 @@ from gazeexport.core.hoppe import participant_folder, read_participant
 from gazeexport.core.rates import RATE_HZ
 from gazeexport.core.runs import runs
 
-from .labels import file_bins_to_ocean, joint_class
+from .labels import JOINT, Conditioning, file_bins_to_ocean, joint_class
 
 MAX_BRIDGED_S = 0.2
 WELL_TRACKED = 0.0  # the span rule of well-tracked data: a loss of any length ends a span
@@ -126,14 +126,14 @@ def make_windows(
     return np.stack(windows).astype(np.float32), np.array(bins, np.int64), np.array(owners)
 
 
-def labels_for(bins: np.ndarray, condition: str) -> np.ndarray:
-    """Class labels for a condition: 'joint' -> 0..242; one trait letter -> its bin 0..2."""
-    if condition == "joint":
+def labels_for(bins: np.ndarray, conditioning: Conditioning) -> np.ndarray:
+    """Class labels of (N, 5) bins for a conditioning: joint -> the joint class 0..242; a trait -> its bin 0..2."""
+    if conditioning.is_joint:
         return np.array([joint_class(tuple(b)) for b in bins])
-    return bins[:, "OCEAN".index(condition)]
+    return bins[:, conditioning.trait]
 
 
 def class_windows(bins: np.ndarray) -> dict[str, int]:
     """Training windows per joint class (what a partial OCEAN code draws from)."""
-    classes_, counts = np.unique(labels_for(bins, "joint"), return_counts=True)
+    classes_, counts = np.unique(labels_for(bins, JOINT), return_counts=True)
     return {str(int(c)): int(n) for c, n in zip(classes_, counts)}

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..common import blinks
+from ..data.labels import Conditioning
 from ..data.saccades import detect
 
 BURN_IN = 120
@@ -83,7 +84,8 @@ def fit(recordings, windows: np.ndarray) -> Baseline:
     phi = (
         float(np.sum(residual[:, 1:] * residual[:, :-1])) / spread if spread > 0 else 0.0
     )  # a constant pupil: no deviation at all
-    blink_model = blinks.fit(recordings, windows, np.zeros((len(windows), 5), np.int64), "O")  # one pooled bin
+    pooled = np.zeros((len(windows), 5), np.int64)  # every window in one bin of one trait: one pooled rate
+    blink_model = blinks.fit(recordings, windows, pooled, Conditioning("O"))
     return Baseline(
         moves,
         (f.end - f.first).astype(np.int64),

@@ -30,7 +30,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from ..data.labels import TRAITS
+from ..data.labels import JOINT, TRAITS
 from ..data.windows import labels_for
 from ..paper.normaliser import Normaliser
 
@@ -93,7 +93,7 @@ def targets(bins: np.ndarray, joint_classes: np.ndarray) -> dict[str, np.ndarray
     bins = np.asarray(bins)
     result = {trait: bins[:, index] for index, trait in enumerate(TRAITS)}
     complete = np.all(bins >= 0, axis=1)
-    joint = labels_for(np.where(complete[:, None], bins, 0), "joint")
+    joint = labels_for(np.where(complete[:, None], bins, 0), JOINT)
     position = np.minimum(np.searchsorted(joint_classes, joint), len(joint_classes) - 1)
     result["joint"] = np.where(complete & (joint_classes[position] == joint), position, -1)
     return result

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm import tqdm
 
-from ..data.labels import BIN_LETTERS, TRAITS
+from ..data.labels import BIN_LETTERS, JOINT, TRAITS
 from ..data.saccades import MEASURES, detect
 from ..data.stats import blinks_per_minute
 from ..data.windows import labels_for
@@ -183,7 +183,7 @@ def spread(real: np.ndarray, bins: np.ndarray, sets: dict[str, SyntheticSet]) ->
     if "joint-data" in sets:
         coded[f"{JOINT_SETS['joint-data']}, within one code"] = (sets["joint-data"].windows, sets["joint-data"].bins)
     for source, (windows, codes) in coded.items():  # the same, per joint code (weighted by its windows)
-        _, classes = np.unique(labels_for(codes, "joint"), return_inverse=True)
+        _, classes = np.unique(labels_for(codes, JOINT), return_inverse=True)
         groups = [group for group in (windows[classes == c] for c in range(classes.max() + 1)) if len(group) > 1]
         result[source] = np.average([_spread(g) for g in groups], axis=0, weights=[len(g) for g in groups]).tolist()
     return result

@@ -34,7 +34,7 @@ from gazeexport.core.errors import InputError
 
 from ..common.checkpoint import Model
 from ..data.animation_view import animation_view
-from ..data.labels import TRAITS, class_bins, code, joint_class
+from ..data.labels import CONDITIONINGS, JOINT, TRAITS, class_bins, code, joint_class
 from ..data.saccades import RATE_HZ
 from ..data.windows import WELL_TRACKED, labels_for, load_recordings, make_windows
 from ..sampling import sample, sample_windows
@@ -62,7 +62,7 @@ def load_models(path: Path) -> dict[str, Model]:
     if not path.is_dir():
         model = load_model(path)
         return {model.name: model}
-    found = [name for name in ("joint", *TRAITS) if (path / f"{name}.json").is_file()]
+    found = [name for name in CONDITIONINGS if (path / f"{name}.json").is_file()]
     if not found:
         raise InputError(f"{path} holds no checkpoint named joint, {', '.join(TRAITS)} (NAME.json + NAME.safetensors)")
     models = {name: load_model(path / name) for name in found}
@@ -101,7 +101,7 @@ def evaluate(
 
     fitted = baseline.fit(recordings, real)
     sets = _synthetic(models, fitted, bins, config, progress)
-    joint_classes = np.unique(labels_for(bins, "joint"))
+    joint_classes = np.unique(labels_for(bins, JOINT))
     splits = {
         "paper": [random_split(len(real), config.test_fraction, config.seed)],
         "participant-disjoint": participant_folds(owners, folds, config.seed),
@@ -167,7 +167,7 @@ def _synthetic(
             requested = (
                 rng.integers(0, 3, size=(3 * n, 5)) if name == "joint" else bins[rng.integers(len(bins), size=3 * n)]
             )
-            windows = sample_windows(models["joint"], labels_for(requested, "joint"), rng)
+            windows = sample_windows(models["joint"], labels_for(requested, JOINT), rng)
         else:
             requested = np.full((3 * n, 5), -1)
             windows = baseline.sample(fitted, 3 * n, rng)
@@ -187,7 +187,7 @@ def _realism_sources(
         sources[f"evaluated ({models['joint'].meta['architecture']['model']})"] = (joint.windows, joint.bins)
     for name, model in others.items():
         drawn = bins[rng.integers(len(bins), size=3 * config.windows)]
-        sources[name] = (sample_windows(model, labels_for(drawn, "joint"), rng), drawn)
+        sources[name] = (sample_windows(model, labels_for(drawn, JOINT), rng), drawn)
     pooled = sets["baseline"].windows
     sources["baseline"] = (pooled, bins[rng.integers(len(bins), size=len(pooled))])
     return sources

@@ -27,6 +27,7 @@ from tqdm import tqdm
 
 from ..common.checkpoint import save_checkpoint
 from ..common.embedding import LabelEmbedding
+from ..data.labels import Conditioning
 from .training_data import checkpoint_meta, training_set
 
 LATENT = 32
@@ -36,9 +37,9 @@ FEATURES = 3  # log duration, x, y
 
 
 class EventGenerator(nn.Module):
-    def __init__(self, condition: str):
+    def __init__(self, conditioning: Conditioning):
         super().__init__()
-        self.embedding = LabelEmbedding(condition)
+        self.embedding = LabelEmbedding(conditioning)
         width = LATENT + self.embedding.tables[0].embedding_dim + FEATURES
         self.hidden1, self.hidden2 = nn.Linear(width, HIDDEN), nn.Linear(HIDDEN, HIDDEN)
         self.out = nn.Linear(HIDDEN, LENGTH * FEATURES)
@@ -53,9 +54,9 @@ class EventGenerator(nn.Module):
 
 
 class EventDiscriminator(nn.Module):
-    def __init__(self, condition: str):
+    def __init__(self, conditioning: Conditioning):
         super().__init__()
-        self.embedding = LabelEmbedding(condition)
+        self.embedding = LabelEmbedding(conditioning)
         width = FEATURES + 2 * LENGTH * FEATURES + self.embedding.tables[0].embedding_dim
         self.hidden1, self.hidden2, self.out = nn.Linear(width, HIDDEN), nn.Linear(HIDDEN, HIDDEN), nn.Linear(HIDDEN, 1)
 
@@ -69,7 +70,7 @@ class EventDiscriminator(nn.Module):
 
 @dataclass
 class EventTrainConfig:
-    condition: str = "joint"
+    condition: str = "joint"  # what the model is conditioned on (gan.data.labels.Conditioning): joint or O ... N
     steps: int = 12000
     seed: int = 0
     batch: int = 128
@@ -79,15 +80,14 @@ class EventTrainConfig:
 
 def train_events(data: Path, config: EventTrainConfig, out: Path, progress: bool = True, log=print) -> Path:
     """Train one event model; writes out/CONDITION.safetensors + .json and returns the stem."""
-    prepared, scale, encoded, labels = training_set(
-        data, config.condition, config.steps, LENGTH + 1, config.stride, log
-    )
+    conditioning = Conditioning.parse(config.condition)
+    prepared, scale, encoded, labels = training_set(data, conditioning, config.steps, LENGTH + 1, config.stride, log)
     encoded, labels = torch.from_numpy(encoded), torch.from_numpy(labels)
     torch.manual_seed(config.seed)
     torch.use_deterministic_algorithms(True)
     rng = np.random.default_rng(config.seed)
     log(f"{len(encoded)} sequences of {LENGTH} fixation events (+1 context) from {len(prepared.segments)} segments")
-    generator, discriminator = EventGenerator(config.condition), EventDiscriminator(config.condition)
+    generator, discriminator = EventGenerator(conditioning), EventDiscriminator(conditioning)
     adam = dict(lr=config.learning_rate, betas=(0.5, 0.9))
     optimizer_g = torch.optim.Adam(generator.parameters(), **adam)
     optimizer_d = torch.optim.Adam(discriminator.parameters(), **adam)
@@ -117,7 +117,7 @@ def train_events(data: Path, config: EventTrainConfig, out: Path, progress: bool
         "length": LENGTH,
         "channels": ["log_duration", "x", "y"],
     }
-    meta = checkpoint_meta(prepared, architecture, scale, config.condition, asdict(config))
+    meta = checkpoint_meta(prepared, architecture, scale, conditioning, asdict(config))
     Path(out).mkdir(parents=True, exist_ok=True)
     stem = Path(out) / config.condition
     tensors = {k: v.detach().numpy() for k, v in generator.state_dict().items()}

@@ -32,6 +32,7 @@ from tqdm import tqdm
 
 from ..common.checkpoint import Model, save_checkpoint
 from ..common.embedding import LabelEmbedding
+from ..data.labels import Conditioning
 from ..data.windows import labels_for
 from . import calibration
 from .sampling import MIN_LOG_STD, NumpyEventMDN
@@ -49,9 +50,9 @@ PATIENCE = 40
 
 
 class EventMDN(nn.Module):
-    def __init__(self, condition: str):
+    def __init__(self, conditioning: Conditioning):
         super().__init__()
-        self.embedding = LabelEmbedding(condition)
+        self.embedding = LabelEmbedding(conditioning)
         width = ORDER * FEATURES + self.embedding.tables[0].embedding_dim
         self.hidden1, self.hidden2 = nn.Linear(width, HIDDEN), nn.Linear(HIDDEN, HIDDEN)
         self.out = nn.Linear(HIDDEN, COMPONENTS * (1 + 2 * FEATURES))
@@ -111,7 +112,7 @@ def _nll(model: EventMDN, encoded: torch.Tensor, labels: torch.Tensor, rows: np.
 
 @dataclass
 class MDNTrainConfig:
-    condition: str = "joint"
+    condition: str = "joint"  # what the model is conditioned on (gan.data.labels.Conditioning): joint or O ... N
     steps: int = 20000
     seed: int = 0
     batch: int = 256
@@ -120,14 +121,15 @@ class MDNTrainConfig:
 
 def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = True, log=print) -> Path:
     """Train one event MDN; writes out/CONDITION.safetensors + .json and returns the stem."""
-    prepared, scale, encoded, labels = training_set(data, config.condition, config.steps, ORDER + 1, 1, log)
+    conditioning = Conditioning.parse(config.condition)
+    prepared, scale, encoded, labels = training_set(data, conditioning, config.steps, ORDER + 1, 1, log)
     encoded, labels = torch.from_numpy(encoded), torch.from_numpy(labels)
     torch.manual_seed(config.seed)
     torch.use_deterministic_algorithms(True)
     rng = np.random.default_rng(config.seed)
     log(f"{len(encoded)} events with {ORDER} events of context from {len(prepared.segments)} segments")
     train_rows, held_rows = _held_out_split(prepared.owners, rng)
-    model = EventMDN(config.condition)
+    model = EventMDN(conditioning)
     optimizer = torch.optim.AdamW(model.parameters(), lr=config.learning_rate, weight_decay=WEIGHT_DECAY)
     best = _Best()
     bar = tqdm(range(config.steps), desc=f"event MDN {config.condition}", disable=not progress, leave=False)
@@ -157,7 +159,7 @@ def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = Tr
     }
     tensors = {k: v.detach().numpy() for k, v in model.state_dict().items()}
     target = calibration.landing_spread([segment.events() for segment in prepared.segments])
-    segment_labels = labels_for(np.array([segment.bins for segment in prepared.segments]), config.condition)
+    segment_labels = labels_for(np.array([segment.bins for segment in prepared.segments]), conditioning)
     numpy_model = NumpyEventMDN(tensors, architecture)
     temperature = calibration.calibrate(numpy_model, scale.to_json(), segment_labels, target)
     architecture["landing_temperature"] = temperature
@@ -169,7 +171,7 @@ def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = Tr
     architecture["landing_level_offset"] = levels
     largest = np.abs(np.array(levels)[1:]).max(axis=0)
     log(f"landing level offset: intercept x, y {levels[0]}, largest trait-bin term {largest.round(4).tolist()}")
-    meta = checkpoint_meta(prepared, architecture, scale, config.condition, asdict(config))
+    meta = checkpoint_meta(prepared, architecture, scale, conditioning, asdict(config))
     coupling = meta["motion"]["blink_coupling"]
     sampled = Model(config.condition, NumpyEventMDN(tensors, meta["architecture"]), None, meta)
     chosen = segment_labels[np.linspace(0, len(segment_labels) - 1, calibration.COUPLING_TRACKS).astype(int)]

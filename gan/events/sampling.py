@@ -20,6 +20,7 @@ import numpy as np
 
 from ..common import blinks
 from ..common.embedding_numpy import embed_labels, label_digits
+from ..data.labels import Conditioning
 from . import render
 from .scanpath import RATE_HZ
 
@@ -97,7 +98,7 @@ class NumpyEventGenerator:
     def __init__(self, tensors: dict[str, np.ndarray], architecture: dict):
         self.t = {k: v.astype(np.float64) for k, v in tensors.items()}
         self.latent, self.length = architecture["latent"], architecture["length"]
-        self.traits = 5 if architecture["condition"] == "joint" else 1
+        self.traits = Conditioning.parse(architecture["condition"]).traits
 
     def __call__(self, noise: np.ndarray, labels: np.ndarray, context: np.ndarray) -> np.ndarray:
         h = np.concatenate([noise, embed_labels(self.t, self.traits, labels), context], axis=1)
@@ -127,7 +128,7 @@ class NumpyEventMDN:
     def __init__(self, tensors: dict[str, np.ndarray], architecture: dict):
         self.t = {k: v.astype(np.float64) for k, v in tensors.items()}
         self.order, self.components = architecture["order"], architecture["components"]
-        self.traits = 5 if architecture["condition"] == "joint" else 1
+        self.traits = Conditioning.parse(architecture["condition"]).traits
         self.landing_temperature = np.array(architecture.get("landing_temperature") or [1.0, 1.0])
         levels = architecture.get("landing_level_offset")  # (1 + 3 traits) x, y terms; absent: no offset
         self.landing_level_offset = np.array(levels, np.float64) if levels else None

@@ -34,7 +34,7 @@ from gazeexport.core.errors import InputError
 
 from ..common import blinks
 from ..common.checkpoint import git_revision
-from ..data.labels import JOINT_CLASSES, LABEL_SCHEME, TRAITS
+from ..data.labels import LABEL_SCHEME, Conditioning
 from ..data.stats import per_bin_stats
 from ..data.windows import DataSummary, Recording, class_windows, labels_for, load_recordings, make_windows
 from . import scanpath
@@ -71,12 +71,15 @@ class EventScale:
         }
 
 
-def fit_pupil(parts: list[scanpath.Segment], condition: str) -> dict:
+def fit_pupil(parts: list[scanpath.Segment], conditioning: Conditioning) -> dict:
     """The slow pupil level per personality (module docstring), JSON-ready."""
-    traits = 5 if condition == "joint" else 1
+    traits = conditioning.traits
     levels = [segment.slow_pupil()[::PUPIL_STEP] for segment in parts]
     label = np.concatenate(
-        [np.full(len(slow), labels_for(np.array([segment.bins]), condition)[0]) for slow, segment in zip(levels, parts)]
+        [
+            np.full(len(slow), labels_for(np.array([segment.bins]), conditioning)[0])
+            for slow, segment in zip(levels, parts)
+        ]
     )
     level = np.concatenate(levels)
     offset = additive_fit(label, level, traits)
@@ -136,8 +139,8 @@ class Prepared:
     windows: np.ndarray  # (W, 300, 4) blink-aware windows
     window_bins: np.ndarray  # (W, 5)
 
-    def labels(self, condition: str) -> np.ndarray:
-        return labels_for(self.bins, condition)
+    def labels(self, conditioning: Conditioning) -> np.ndarray:
+        return labels_for(self.bins, conditioning)
 
 
 def prepare(data: Path, length: int, stride: int, log=print) -> Prepared:
@@ -152,26 +155,26 @@ def prepare(data: Path, length: int, stride: int, log=print) -> Prepared:
     return Prepared(recordings, summary, parts, sequences, bins, owners, windows, window_bins)
 
 
-def training_set(data: Path, condition: str, steps: int, length: int, stride: int, log=print):
+def training_set(data: Path, conditioning: Conditioning, steps: int, length: int, stride: int, log=print):
     """Checks a training request and reads its data: (Prepared, EventScale, (N, length, 3) encoded
     events, (N,) class labels) for runs of ``length`` events every ``stride``."""
-    if condition not in ("joint", *TRAITS):
-        raise InputError(f"condition must be joint or one of {', '.join(TRAITS)}, not {condition!r}")
     if steps < 1:
         raise InputError(f"steps must be at least 1, not {steps}")
     prepared = prepare(data, length, stride, log)
     scale = EventScale.fit(prepared.sequences)
-    return prepared, scale, scale.encode(prepared.sequences), prepared.labels(condition)
+    return prepared, scale, scale.encode(prepared.sequences), prepared.labels(conditioning)
 
 
-def checkpoint_meta(prepared: Prepared, architecture: dict, scale: EventScale, condition: str, config: dict) -> dict:
+def checkpoint_meta(
+    prepared: Prepared, architecture: dict, scale: EventScale, conditioning: Conditioning, config: dict
+) -> dict:
     """The metadata an event checkpoint carries: what sampling needs and where it came from."""
     summary = prepared.summary
     return {
-        "architecture": {**architecture, "classes": JOINT_CLASSES if condition == "joint" else 3},
+        "architecture": {**architecture, "classes": conditioning.classes},
         "scale": scale.to_json(),
         "motion": scanpath.fit_motion(prepared.segments),
-        "pupil": fit_pupil(prepared.segments, condition),
+        "pupil": fit_pupil(prepared.segments, conditioning),
         "labels": LABEL_SCHEME,
         "data": {
             "used": summary.used,
@@ -181,7 +184,7 @@ def checkpoint_meta(prepared: Prepared, architecture: dict, scale: EventScale, c
             "per_bin": per_bin_stats(prepared.windows, prepared.window_bins),
             "class_windows": class_windows(prepared.window_bins),
         },
-        "blinks": blinks.fit(prepared.recordings, prepared.windows, prepared.window_bins, condition),
+        "blinks": blinks.fit(prepared.recordings, prepared.windows, prepared.window_bins, conditioning),
         "config": config,
         "git_revision": git_revision(),
     }

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.embedding_numpy import embed_labels
+from ..data.labels import Conditioning
 
 MARGIN = 90
 OVERLAP = 60
@@ -55,7 +56,7 @@ class NumpyGenerator:
         self.t = {k: v.astype(np.float32) for k, v in tensors.items()}
         self.length = architecture["length"]
         self.latent = architecture["latent"]
-        self.traits = 5 if architecture["condition"] == "joint" else 1
+        self.traits = Conditioning.parse(architecture["condition"]).traits
 
     def __call__(self, noise: np.ndarray, labels: np.ndarray) -> np.ndarray:
         t, quarter = self.t, self.length // 4

@@ -34,6 +34,7 @@ import torch
 from torch import nn
 
 from ..common.embedding import EMBEDDING, LabelEmbedding
+from ..data.labels import Conditioning
 
 LATENT = 100
 KERNEL = 15
@@ -42,10 +43,10 @@ MOTION_SCALE = 10.0
 
 
 class Generator(nn.Module):
-    def __init__(self, condition: str, length: int = 300):
+    def __init__(self, conditioning: Conditioning, length: int = 300):
         super().__init__()
         self.quarter = length // 4
-        self.embedding = LabelEmbedding(condition)
+        self.embedding = LabelEmbedding(conditioning)
         self.label_dense = nn.Linear(EMBEDDING, 4)
         self.noise_dense = nn.Linear(LATENT, 4 * self.quarter)
         self.deconv1 = nn.ConvTranspose1d(8, 128, KERNEL, stride=1, padding=7)
@@ -64,11 +65,11 @@ class Generator(nn.Module):
 
 
 class Discriminator(nn.Module):
-    def __init__(self, condition: str, length: int = 300, spectral_norm: bool = True):
+    def __init__(self, conditioning: Conditioning, length: int = 300, spectral_norm: bool = True):
         super().__init__()
         wrap = nn.utils.parametrizations.spectral_norm if spectral_norm else (lambda layer: layer)
         self.length = length
-        self.embedding = LabelEmbedding(condition)
+        self.embedding = LabelEmbedding(conditioning)
         self.label_dense = nn.Linear(EMBEDDING, length)
         self.conv1 = wrap(nn.Conv1d(2 * CHANNELS + 2, 128, KERNEL, stride=2, padding=7))
         self.conv2 = wrap(nn.Conv1d(128, 128, KERNEL, stride=2, padding=7))

@@ -25,7 +25,7 @@ from gazeexport.core.errors import InputError
 
 from ..common import blinks
 from ..common.checkpoint import git_revision, load_checkpoint, save_checkpoint
-from ..data.labels import JOINT_CLASSES, LABEL_SCHEME, TRAITS
+from ..data.labels import LABEL_SCHEME, Conditioning
 from ..data.stats import per_bin_stats
 from ..data.windows import class_windows, labels_for, load_recordings, make_windows
 from . import models
@@ -34,7 +34,7 @@ from .normaliser import Normaliser
 
 @dataclass
 class TrainConfig:
-    condition: str = "joint"  # "joint" or one of O, C, E, A, N
+    condition: str = "joint"  # what the model is conditioned on (gan.data.labels.Conditioning): joint or O ... N
     epochs: int = 30
     seed: int = 0
     batch: int = 64
@@ -47,10 +47,6 @@ class TrainConfig:
     spectral_norm: bool = True
     mode_seeking: float = 1.0  # weight of the mode-seeking term (0: the paper's loss alone)
     checkpoint_every: int = 5
-
-
-def classes(condition: str) -> int:
-    return JOINT_CLASSES if condition == "joint" else 3
 
 
 def _tensors(module: torch.nn.Module, prefix: str) -> dict[str, np.ndarray]:
@@ -76,8 +72,7 @@ def _load_optimizer(optimizer: torch.optim.Optimizer, tensors: dict[str, np.ndar
 
 def train(data: Path, config: TrainConfig, out: Path, progress: bool = True, log=print) -> Path:
     """Train (or resume) one model; returns the generator checkpoint's stem."""
-    if config.condition not in ("joint", *TRAITS):
-        raise InputError(f"condition must be joint or one of {', '.join(TRAITS)}, not {config.condition!r}")
+    conditioning = Conditioning.parse(config.condition)
     if config.epochs < 1:
         raise InputError(f"epochs must be at least 1, not {config.epochs}")
     out = Path(out)
@@ -92,15 +87,15 @@ def train(data: Path, config: TrainConfig, out: Path, progress: bool = True, log
     summary.windows = len(raw)
     normaliser = Normaliser.fit(raw)
     windows = torch.from_numpy(normaliser.encode(raw)).permute(0, 2, 1).contiguous()
-    labels = torch.from_numpy(labels_for(bins, config.condition))
+    labels = torch.from_numpy(labels_for(bins, conditioning))
     out.mkdir(parents=True, exist_ok=True)
     log(
         f"{len(raw)} windows of {config.length} frames (stride {config.stride}, "
         f"{'strict' if config.strict else 'blink-aware'} filter)"
     )
 
-    generator = models.Generator(config.condition, config.length)
-    discriminator = models.Discriminator(config.condition, config.length, config.spectral_norm)
+    generator = models.Generator(conditioning, config.length)
+    discriminator = models.Discriminator(conditioning, config.length, config.spectral_norm)
     adam = dict(lr=config.learning_rate, betas=(config.beta1, 0.999))
     optimizer_g = torch.optim.Adam(generator.parameters(), **adam)
     optimizer_d = torch.optim.Adam(discriminator.parameters(), **adam)
@@ -127,7 +122,7 @@ def train(data: Path, config: TrainConfig, out: Path, progress: bool = True, log
         "architecture": {
             "model": "durupinar-cgan-1d",
             "condition": config.condition,
-            "classes": classes(config.condition),
+            "classes": conditioning.classes,
             "length": config.length,
             "latent": models.LATENT,
             "embedding": models.EMBEDDING,
@@ -143,7 +138,7 @@ def train(data: Path, config: TrainConfig, out: Path, progress: bool = True, log
             "per_bin": per_bin_stats(raw, bins),
             "class_windows": class_windows(bins),
         },
-        "blinks": blinks.fit(recordings, raw, bins, config.condition),
+        "blinks": blinks.fit(recordings, raw, bins, conditioning),
         "config": asdict(config),
         "git_revision": git_revision(),
     }

@@ -146,7 +146,7 @@ def sample(clip: Clip, character: CharacterChoice, outputs: Outputs, motion: Mot
     inputs = _character_files(rig, character)
     check_writable(_written(paths), outputs.force, inputs=inputs)
     sampled = _sampled(clip)
-    what = f"{sampled.condition.code} from the {sampled.condition.model} model ({sampled.family}, seed {clip.seed})"
+    what = f"{sampled.choice.code} from the {sampled.choice.conditioning.name} model ({sampled.family}, seed {clip.seed})"
     log(f"sampling {clip.duration_s:g} s of {what}")
     if sampled.unseen_note:
         log(sampled.unseen_note)

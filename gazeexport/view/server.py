@@ -3,8 +3,9 @@
 The server answers on 127.0.0.1 only. ``/`` is the page, ``/static/...`` the files shipped in
 gazeexport/view/static (three.js r187 among them, with its license). ``/api/sample?ocean=HMLHL
 &seed=0&duration=10&model=events`` samples a clip through the same library call as ``gazeexport
-sample`` and answers JSON: its id, the condition, the track (time, x, y, pupil_mm, blink) and the
-download names (POST, carrying the page's per-run token in ``X-Gazeexport-Token``);
+sample`` and answers JSON: its id, the code and model it was sampled as, the track (time, x, y,
+pupil_mm, blink) and the download names (POST, carrying the page's per-run token in
+``X-Gazeexport-Token``);
 ``/api/clip/<id>.<format>`` gives that clip's files, the same bytes ``gazeexport
 sample --ocean CODE --seed N --duration Ds --format glb,usda,vrma,csv`` writes (for ``--rig``: the
 character copy, its .vrma for a .vrm, and the track CSV). Requests are bounded: clips of at most
@@ -82,8 +83,8 @@ class Clips:
         track = sampled.track
         return {
             "id": clip_id,
-            "code": sampled.condition.code,
-            "model": sampled.condition.model,
+            "code": sampled.choice.code,
+            "model": sampled.choice.conditioning.name,
             "family": sampled.family,  # the kind of network, as sample's log line names it
             "files": {fmt: name for fmt, (name, _) in kept.items()},
             "play": "avatar" if "avatar" in files else "glb",  # what the page loads
