@@ -146,8 +146,9 @@ def sample(clip: Clip, character: CharacterChoice, outputs: Outputs, motion: Mot
     inputs = _character_files(rig, character)
     check_writable(_written(paths), outputs.force, inputs=inputs)
     sampled = _sampled(clip)
-    what = f"{sampled.choice.code} from the {sampled.choice.conditioning.name} model ({sampled.family}, seed {clip.seed})"
-    log(f"sampling {clip.duration_s:g} s of {what}")
+    choice = sampled.choice
+    model = f"the {choice.conditioning.name} model ({sampled.family}, seed {clip.seed})"
+    log(f"sampling {clip.duration_s:g} s of {choice.code} from {model}")
     if sampled.unseen_note:
         log(sampled.unseen_note)
     return _write(rig, paths, sampled.track, _as_rendered(sampled, motion), outputs, inputs, log)
