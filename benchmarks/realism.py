@@ -8,7 +8,7 @@ gan.sampling.load_model
 and samples ``--windows`` windows with gan.sampling.sample_windows, their labels the joint classes of
 real windows drawn at random (so the bins follow the data's mix). The baseline: gan.evaluation.baseline fitted to
 the real windows, ``--windows`` windows, each given the bins of a random real window (a source without
-personality, compared with every bin). All measures are taken on gan.realism.animation_view.
+personality, compared with every bin). All measures are taken on gan.data.animation_view.animation_view.
 Printed as markdown: the realism measures; the boosted two-sample accuracy per source against the real
 windows and against the well-tracked ones (no loss at all), each beside its real-vs-real control; event
 distances per measure (median over the 15 trait bins, the real floor between two halves of the

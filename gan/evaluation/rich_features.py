@@ -1,7 +1,7 @@
 """Rich per-window features for the strong two-sample test: what a viewer of 5 s of eyes could notice.
 
 Input: (W, T, 4) raw windows at 60 Hz (x, y device space, pupil mm, blink 0/1), taken alike from
-recordings and synthetic tracks through ``gan.view.animation_view``. Output: (W, len(NAMES)) floats,
+recordings and synthetic tracks through ``gan.data.animation_view.animation_view``. Output: (W, len(NAMES)) floats,
 columns as ``NAMES``; a window without the events a feature needs gets the feature's neutral value
 (0, or the window length for an interval), so every row is finite.
 
