@@ -379,7 +379,12 @@ def view(rig_name, profile, maps, port, no_browser) -> None:
     envvar="DASK_SCHEDULER_ADDRESS",
     help="Run the rows as tasks of a running Dask scheduler, e.g. tcp://host:8786 (default: $DASK_SCHEDULER_ADDRESS).",
 )
-def batch(manifest, outdir, jobs, cluster) -> int:
+@click.option(
+    "--force",
+    is_flag=True,
+    help="Write into an OUTDIR that holds files but no batch record (files of the same names are replaced).",
+)
+def batch(manifest, outdir, jobs, cluster, force) -> int:
     """Many clips from a manifest CSV (columns name, ocean, duration, seed, rig, format, loop; see the README),
     in parallel. Each finished row is appended to OUTDIR/batch.jsonl (one JSON line: its files' SHA-256, size
     and mtime), so an interrupted batch, even killed, resumes with the same command; a row whose files still
@@ -389,7 +394,7 @@ def batch(manifest, outdir, jobs, cluster) -> int:
     from gazeexport.jobs.batch_record import RECORD
 
     try:
-        records, failed = run_batch(manifest, outdir, jobs, cluster, click.echo)
+        records, failed = run_batch(manifest, outdir, jobs, cluster, click.echo, force)
     except BatchStopped as stopped:  # Ctrl-C or SIGTERM: every finished row is in batch.jsonl
         click.echo(f"gazeexport batch: {stopped}", err=True)
         return stopped.status

@@ -4,6 +4,7 @@ the appended record (batch.jsonl) however the batch ended, trusting a file's siz
 
 import hashlib
 import json
+import os
 from pathlib import Path
 
 from gazeexport.cli import main
@@ -423,3 +424,21 @@ def test_a_manifest_the_csv_module_refuses_is_one_line_with_its_line(tmp_path, c
     err = capsys.readouterr().err
     assert "line 3: field larger than field limit" in err and err.count("\n") == 1
     assert not (tmp_path / "out").exists()
+
+
+def test_a_folder_no_batch_made_is_written_into_only_with_force(tmp_path, capsys):
+    manifest = write(tmp_path, "name,ocean,duration,format\nmine,HMLHL,1s,glb\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "mine.glb").write_bytes(b"a user's own file")
+    assert main(["batch", str(manifest), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "holds files (e.g. mine.glb) and no batch.jsonl" in err and err.count("\n") == 1
+    assert (out / "mine.glb").read_bytes() == b"a user's own file" and sorted(os.listdir(out)) == ["mine.glb"]
+    assert main(["batch", str(manifest), "-o", str(out), "--force"]) == 0
+    made = (out / "mine.glb").read_bytes()
+    assert made.startswith(b"glTF")
+    # the folder now holds its record: a rerun needs no --force, and a changed file is made again
+    (out / "mine.glb").write_bytes(b"edited")
+    assert main(["batch", str(manifest), "-o", str(out)]) == 0
+    assert (out / "mine.glb").read_bytes() == made

@@ -41,7 +41,7 @@ from gazeexport.core.errors import InputError, missing_extra
 from gazeexport.core.files import read_regular, shown
 from gazeexport.core.parsing import parse_duration, parse_seed
 from gazeexport.jobs import CharacterChoice, Clip, Motion, Outputs, planned_paths, sample
-from gazeexport.jobs.batch_record import RecordFile, file_entry, previous, still_done
+from gazeexport.jobs.batch_record import LEGACY, RECORD, RecordFile, file_entry, previous, still_done
 from gazeexport.jobs.batch_workers import ClusterRun, LocalRun, Stopped, remove_partials, signals
 
 COLUMNS = ("name", "ocean", "duration", "seed", "rig", "format", "loop")
@@ -186,13 +186,21 @@ def _quiet(line: str) -> None:
 
 
 def run_batch(
-    manifest: Path, outdir: Path, jobs: int | None, cluster: str | None, log: Callable[[str], None]
+    manifest: Path,
+    outdir: Path,
+    jobs: int | None,
+    cluster: str | None,
+    log: Callable[[str], None],
+    force: bool = False,
 ) -> tuple[dict, int]:
     """Run every row not already done; (every row's record, as OUTDIR/batch.jsonl holds it at the end, by
-    row; failed rows). InputError for an unusable manifest or record, before any row runs."""
+    row; failed rows). InputError, before any row runs, for an unusable manifest or record, or (without
+    ``force``) for an OUTDIR that holds files but no batch record."""
     rows, bad = read_manifest(manifest)
     rows, unplanned = plan(rows, outdir)
     bad |= unplanned
+    if not force:
+        _check_made_by_a_batch(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     recorded = previous(outdir, {row.name for row in rows}, log)
     records = {f"line {line}": {"line": line, "error": reason} for line, reason in sorted(bad.items())}
@@ -209,6 +217,19 @@ def run_batch(
     records = dict(sorted(records.items(), key=lambda item: item[1]["line"]))
     with RecordFile(outdir, records) as record_file:
         return _run(todo, records, record_file, outdir, jobs, cluster, log)
+
+
+def _check_made_by_a_batch(outdir: Path) -> None:
+    """InputError when ``outdir`` holds files but no batch record: a folder some batch made always holds its
+    record (written before any row runs), so any other non-empty folder is the user's."""
+    if not outdir.is_dir() or (outdir / RECORD).exists() or (outdir / LEGACY).exists():
+        return
+    held = next(iter(sorted(os.listdir(outdir))), None)
+    if held is not None:
+        raise InputError(
+            f"{shown(outdir)} holds files (e.g. {shown(held)}) and no {RECORD}, so no batch made it; pass --force "
+            "to write the batch into it anyway (its files of the same names are replaced), or choose another folder"
+        )
 
 
 def _run(
