@@ -30,6 +30,7 @@ from gazeexport.formats import glb
 from gazeexport.retarget import gltf_asset
 from gazeexport.retarget.avatar import avatar_files, load_avatar
 from gazeexport.validate import khronos, validate_file
+from helpers.fuzz import mutate
 from helpers.glb_files import glb_of
 from helpers.tracks import synthetic_track, write_synthetic, write_track_csv
 
@@ -123,15 +124,6 @@ HOSTILE_VALUES = st.one_of(
 )
 
 
-def _slots(value, found: list) -> list:
-    """Every (container, key) in a JSON value, depth first."""
-    items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
-    for key, item in items:
-        found.append((value, key))
-        _slots(item, found)
-    return found
-
-
 @given(
     changes=st.lists(
         st.tuples(st.integers(0, 10**6), st.booleans(), HOSTILE_VALUES),
@@ -142,15 +134,7 @@ def _slots(value, found: list) -> list:
 def test_a_mutated_document_reads_cleanly_and_validates(source, no_khronos, changes):
     folder, document, blob, _ = source
     document = json.loads(json.dumps(document))
-    for pick, delete, value in changes:
-        slots = _slots(document, [])
-        if not slots:
-            break
-        container, key = slots[pick % len(slots)]
-        if delete and isinstance(container, dict):
-            del container[key]
-        else:
-            container[key] = value
+    mutate([document], changes)
     text = json.dumps(document).replace("-Infinity", "-1e400").replace("Infinity", "1e400")  # inf as JSON can hold it
     _exercise(folder, glb.join(text.encode(), blob), "document")
 
