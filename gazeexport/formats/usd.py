@@ -25,11 +25,14 @@ def set_time_samples(layer: Sdf.Layer, attributes, time_codes: np.ndarray) -> No
 
 
 def usdz_bytes(layer_path: Path, name: str) -> bytes:
-    """A .usdz package (OpenUSD's UsdUtils: stored, 64-byte aligned) of the saved layer at
-    ``layer_path``, made beside it as ``name``; InputError when OpenUSD cannot package it."""
+    """The bytes of a .usdz package (OpenUSD's UsdUtils: stored, 64-byte aligned) of the saved layer at
+    ``layer_path``, its entries named as the layer and what it references are; InputError naming ``name``
+    (the output's) when OpenUSD cannot package it. The package is made beside the layer under a short name
+    (its own name is not in its bytes): OpenUSD writes through a temporary file whose longer name an output
+    name near the 255-byte limit would overflow."""
     from pxr import UsdUtils  # 11 ms of import, for .usdz only
 
-    package = Path(layer_path).with_name(name)
+    package = Path(layer_path).with_name("package.usdz")
     if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(str(layer_path)), str(package)):
         raise InputError(f"OpenUSD could not package {name}")
     return _without_timestamps(package.read_bytes())

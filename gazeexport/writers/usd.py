@@ -158,12 +158,11 @@ def usd_bytes(path: Path, curves: Curves, rig: Rig, anim_only: bool = False) -> 
     layer_suffix = ".usdc" if suffix == ".usdz" else suffix
     with tempfile.TemporaryDirectory(prefix="gazeexport-usd-") as folder:
         # saved under a short name: OpenUSD saves through a temporary file whose longer name an output name
-        # near the 255-byte limit would overflow; a .usdz's entry then takes the output's name
+        # near the 255-byte limit would overflow; a .usdz's entry then takes the output's name (a rename)
         saved = Path(folder) / f"layer{layer_suffix}"
         stage = Usd.Stage.CreateNew(str(saved))
         _fill_stage(stage, curves, rig, anim_only)
         stage.GetRootLayer().Save()
         if suffix != ".usdz":
             return saved.read_bytes()
-        entry = saved.rename(saved.with_name(path.with_suffix(layer_suffix).name))
-        return usdz_bytes(entry, "package.usdz")
+        return usdz_bytes(saved.rename(saved.with_name(path.with_suffix(layer_suffix).name)), path.name)
