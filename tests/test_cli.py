@@ -277,7 +277,8 @@ def test_an_interrupted_write_leaves_no_temporary_file(tmp_path, monkeypatch):
 
 def test_output_names_near_the_limits_are_written_or_refused_in_one_line(tmp_path, track_csv, capsys):
     """A 250-byte USD name is written, for the built-in head and a USD character (OpenUSD's own temporary
-    name would not fit: layers and packages are saved under short ones); a path over PATH_MAX is refused in one line, exit 2."""
+    name would not fit: layers and packages are saved under short ones); a path over PATH_MAX is refused in
+    one line, exit 2."""
     write_synthetic(tmp_path, "char", formats=("usda",))  # a USD character: its copy is saved the same way
     for extension in ("usda", "usdc", "usdz"):
         for rig in ([], ["--rig", str(tmp_path / "char.usda")]):
