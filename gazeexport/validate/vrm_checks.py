@@ -148,13 +148,12 @@ def _check_vrm1(context: _Context, value, where: str) -> str:
         bones = _check_bones(context, humanoid.human_bones, f"{where}.humanoid.humanBones", vs.HUMAN_BONES, "VRMC_vrm")
     look = context.part(parts.look_at, vs.LookAt, f"{where}.lookAt")
     for name, entry in look.range_maps().items() if look is not None else ():
-        for field_name, number, is_input in (
-            ("inputMaxValue", entry.input_max_value, True),
-            ("outputScale", entry.output_scale, False),
-        ):
-            problem = None if number is UNSET else range_map_problem(number, is_input)
-            if problem:
-                context.add("error", f"{where}.lookAt.{name}.{field_name} {problem}")
+        _check_range_map(
+            context,
+            f"{where}.lookAt.{name}",
+            ("inputMaxValue", entry.input_max_value),
+            ("outputScale", entry.output_scale),
+        )
     expressions = context.part(parts.expressions, vs.Expressions, f"{where}.expressions")
     count = _check_expressions1(context, expressions, f"{where}.expressions") if expressions is not None else 0
     first = context.part(parts.first_person, vs.FirstPerson, f"{where}.firstPerson")
@@ -270,13 +269,7 @@ def _check_first_person0(context: _Context, first: vs.FirstPerson0, where: str) 
                 f"{len(context.host.meshes)})",
             )
     for name, degree_map in first.degree_maps().items():
-        for field_name, number, is_input in (
-            ("xRange", degree_map.x_range, True),
-            ("yRange", degree_map.y_range, False),
-        ):
-            problem = None if number is UNSET else range_map_problem(number, is_input)
-            if problem:
-                context.add("error", f"{where}.{name}.{field_name} {problem}")
+        _check_range_map(context, f"{where}.{name}", ("xRange", degree_map.x_range), ("yRange", degree_map.y_range))
         curve = degree_map.curve or []
         times = curve[::4]
         if len(curve) % 4:
@@ -380,3 +373,12 @@ def _them(names: list[str]) -> str:
 
 def _target_count(mesh: Mesh) -> int:
     return len(mesh.primitives[0].targets or ()) if mesh.primitives else 0
+
+
+def _check_range_map(context, where: str, source: tuple[str, object], target: tuple[str, object]) -> None:
+    """An error for each of a lookAt range map's input (``source``: field name, value) and output (``target``)
+    that mapping.range_map_problem refuses; an absent one (UNSET) takes its default and passes."""
+    for (field_name, number), is_input in ((source, True), (target, False)):
+        problem = None if number is UNSET else range_map_problem(number, is_input)
+        if problem:
+            context.add("error", f"{where}.{field_name} {problem}")
