@@ -375,7 +375,7 @@ def _target_count(mesh: Mesh) -> int:
     return len(mesh.primitives[0].targets or ()) if mesh.primitives else 0
 
 
-def _check_range_map(context, where: str, source: tuple[str, object], target: tuple[str, object]) -> None:
+def _check_range_map(context: _Context, where: str, source: tuple[str, object], target: tuple[str, object]) -> None:
     """An error for each of a lookAt range map's input (``source``: field name, value) and output (``target``)
     that mapping.range_map_problem refuses; an absent one (UNSET) takes its default and passes."""
     for (field_name, number), is_input in ((source, True), (target, False)):
