@@ -12,14 +12,14 @@ CSV: a header ``time,x,y,pupil_mm,blink`` and one row per sample.
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .csv_table import read_table
 from .errors import InputError
-from .files import read_regular, shown
+from .files import shown
 from .limits import MAX_FPS, MAX_TRACK_FILE_BYTES, MAX_TRACK_ROWS, MAX_TRACK_S
 
 CSV_COLUMNS = ("time", "x", "y", "pupil_mm", "blink")
@@ -92,59 +92,14 @@ def _check(arrays: dict[str, np.ndarray]) -> None:
 
 
 def read_track_csv(path: Path) -> GazeTrack:
-    """Read a track CSV (header ``time,x,y,pupil_mm,blink``, columns in any order, extra columns
-    ignored; a UTF-8 byte-order mark and blank lines are accepted); InputError names what is wrong.
-    At most MAX_TRACK_FILE_BYTES and MAX_TRACK_ROWS are read."""
-    data = read_regular(path, "track file", MAX_TRACK_FILE_BYTES)
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as error:
-        raise InputError(f"cannot read track file {shown(path)}: not UTF-8 text ({error.reason})") from None
-    lines = text.splitlines()
-    first = next((number for number, line in enumerate(lines) if line.strip()), None)
-    if first is None:
-        raise InputError(f"track file {shown(path)} is empty")
-    header = [name.strip().strip('"') for name in lines[first].split(",")]
-    missing = [name for name in CSV_COLUMNS if name not in header]
-    if missing:
-        raise InputError(
-            f"track file {shown(path)} lacks column(s) {', '.join(missing)}; expected {','.join(CSV_COLUMNS)}"
-        )
-    body = [(number, line) for number, line in enumerate(lines[first + 1 :], start=first + 2) if line.strip()]
-    if len(body) > MAX_TRACK_ROWS:
-        raise InputError(
-            f"track file {shown(path)} has {len(body)} rows; at most {MAX_TRACK_ROWS} "
-            f"({MAX_TRACK_S / 3600:g} h at {MAX_FPS:g} Hz)"
-        )
-    columns = [header.index(name) for name in CSV_COLUMNS]
-    values = _parse_rows(path, body, len(header), columns)
+    """Read a track CSV (header ``time,x,y,pupil_mm,blink``, gazeexport.core.csv_table's rules);
+    InputError names what is wrong. At most MAX_TRACK_FILE_BYTES and MAX_TRACK_ROWS are read."""
+    note = f"({MAX_TRACK_S / 3600:g} h at {MAX_FPS:g} Hz)"
+    values = read_table(path, "track file", CSV_COLUMNS, MAX_TRACK_FILE_BYTES, MAX_TRACK_ROWS, note)
     try:
         return GazeTrack(*values.T)
     except InputError as error:
         raise InputError(f"track file {shown(path)}: {error}") from None
-
-
-def _parse_rows(path: Path, body: list[tuple[int, str]], width: int, columns: list[int]) -> np.ndarray:
-    """(rows, 5) floats of the CSV's data lines, numpy's C parser first; the first bad line is named."""
-    if not body:
-        return np.empty((0, len(columns)))
-    text = io.StringIO("\n".join(line for _, line in body))
-    try:
-        table = np.loadtxt(text, delimiter=",", ndmin=2, quotechar='"', usecols=columns)
-    except ValueError:
-        table = None
-    if table is not None and len(table) == len(body):
-        return table
-    for number, line in body:  # slow path: say which line is wrong
-        fields = line.split(",")
-        try:
-            if len(fields) < width:
-                raise ValueError
-            [float(fields[column].strip().strip('"')) for column in columns]
-        except ValueError:
-            shown_line = line if len(line) <= 80 else line[:77] + "..."
-            raise InputError(f"track file {shown(path)} line {number} is not {width} numbers: {shown_line!r}") from None
-    raise InputError(f"track file {shown(path)} is not {width} numbers per line")
 
 
 def track_csv_bytes(track: GazeTrack) -> bytes:
