@@ -10,6 +10,10 @@ MIN_FPS, MAX_FPS = 1.0, 240.0
 """Animation rates (frames per second): up to the 240 Hz of fast eye trackers and high-refresh headsets."""
 MAX_TRACK_ROWS = int(MAX_TRACK_S * MAX_FPS) + 1
 """Rows of a track CSV: the longest track at the fastest rate."""
+MAX_LOOK_AT_ROWS = 100_000
+"""Rows of a look-at CSV: a new target every 0.1 s for the longest track (targets change every few seconds)."""
+MAX_LOOK_AT_FILE_BYTES = 16 * 2**20
+"""A look-at CSV: 100 000 rows of three full-precision numbers take about 7 MB."""
 MAX_TRACK_FILE_BYTES = 256 * 2**20
 """A track CSV: 2 h at 240 Hz of rows with full float precision is about 170 MB."""
 MAX_ASSET_FILE_BYTES = 2 * 2**30

@@ -1,0 +1,91 @@
+"""Look-at targets: where a directed clip's eyes must look, and from when.
+
+CSV: a header ``time,x,y`` and one row per target. ``time`` (s from the clip's start, strictly
+increasing, from 0) is when the target appears; from then until the next row's time the eyes hold
+it. ``x``, ``y`` are the target's direction in the track's device space (gazeexport.core.gaze: [0, 1]
+each, x to the wearer's right, y downward, (0.5, 0.5) straight ahead), so a target anywhere in the
+eyes' range of 60 x 46 degrees can be named. Before the first row's time the eyes look about freely.
+``attention`` is the share of each hold the eyes spend on the target; the rest are glances away.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .csv_table import read_table
+from .errors import InputError
+from .files import shown
+from .limits import MAX_LOOK_AT_FILE_BYTES, MAX_LOOK_AT_ROWS, MAX_TRACK_S
+
+LOOK_AT_COLUMNS = ("time", "x", "y")
+DEFAULT_ATTENTION = 0.75
+"""Share of a hold on target: how much listeners look at the speaker in two-person conversation
+(75 %; speakers look at the listener 41 % of the time; Argyle & Ingham 1972)."""
+
+
+@dataclass(frozen=True, eq=False)
+class GazeTargets:
+    """Targets in time order: arrays of equal length N >= 1 (module docstring for units); equal only to itself."""
+
+    time: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in LOOK_AT_COLUMNS:
+            object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=np.float64))
+        _check(self.time, self.x, self.y)
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+
+@dataclass(frozen=True, eq=False)
+class LookAt:
+    """A directed clip's targets and the share of each hold spent on its target, in (0, 1]."""
+
+    targets: GazeTargets
+    attention: float = DEFAULT_ATTENTION
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.attention <= 1.0:
+            raise InputError(
+                f"--attention is a share of the time on target, above 0 and at most 1, not {self.attention:g}"
+            )
+
+
+def _check(time: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
+    if len({len(time), len(x), len(y)}) != 1 or time.ndim != 1:
+        raise InputError("look-at columns must be 1-D arrays of one common length")
+    if not len(time):
+        raise InputError("look-at targets are empty: give at least one row")
+    for name, values in (("time", time), ("x", x), ("y", y)):
+        bad = np.flatnonzero(~np.isfinite(values))
+        if len(bad):
+            raise InputError(f"look-at column {name!r} has a non-finite value at row {bad[0] + 1}")
+    if time[0] < 0 or time[-1] > MAX_TRACK_S:
+        row = 1 if time[0] < 0 else len(time)
+        raise InputError(f"look-at time {time[row - 1]:g} s at row {row} is outside 0 to {MAX_TRACK_S:g} s")
+    steps = np.flatnonzero(np.diff(time) <= 0)
+    if len(steps):
+        raise InputError(f"look-at time must increase strictly; row {steps[0] + 2} does not")
+    for name, values in (("x", x), ("y", y)):
+        bad = np.flatnonzero((values < 0) | (values > 1))
+        if len(bad):
+            raise InputError(
+                f"look-at column {name!r} is {values[bad[0]]:g} at row {bad[0] + 1}; allowed is 0 to 1 (device space)"
+            )
+
+
+def read_look_at_csv(path: Path) -> GazeTargets:
+    """Targets from a look-at CSV (module docstring; gazeexport.core.csv_table's rules); InputError names
+    what is wrong. At most MAX_LOOK_AT_FILE_BYTES and MAX_LOOK_AT_ROWS are read."""
+    note = "(a target every 0.1 s for 2 h and more)"
+    values = read_table(path, "look-at file", LOOK_AT_COLUMNS, MAX_LOOK_AT_FILE_BYTES, MAX_LOOK_AT_ROWS, note)
+    try:
+        return GazeTargets(*values.T)
+    except InputError as error:
+        raise InputError(f"look-at file {shown(path)}: {error}") from None
