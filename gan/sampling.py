@@ -24,6 +24,7 @@ from gazeexport.core.errors import InputError
 from gazeexport.core.files import shown
 from gazeexport.core.limits import MAX_TRACK_S
 from gazeexport.core.rates import RATE_HZ
+from gazeexport.core.targets import LookAt
 from gazeexport.core.track import GazeTrack
 
 from .checkpoint_schema import check_model
@@ -113,24 +114,32 @@ def unseen_note(model: Model, label: int, code: str) -> str | None:
 
 
 def sample_code(
-    code: str, duration_s: float, seed: int, model: str | Path | None = None, loop: bool = False
+    code: str,
+    duration_s: float,
+    seed: int,
+    model: str | Path | None = None,
+    loop: bool = False,
+    look_at: LookAt | None = None,
 ) -> Sampled:
     """A duration_s track for an OCEAN code (gan.data.labels: five of L/M/H/?), from ``model`` (a shipped
     set's name, default ``events``, a checkpoint folder or one checkpoint); the same seed gives the
-    same track. What gazeexport sample writes."""
+    same track; ``look_at``: the eyes hold its targets. What gazeexport sample writes."""
     bins = parse_code(code)
     given = code.strip().upper()
     joint = load_named(model, JOINT, given) if sum(b is not None for b in bins) != 1 else None
     choice = choose_label(bins, joint.class_windows if joint else {}, np.random.default_rng(seed))
     chosen = joint or load_named(model, choice.conditioning, choice.code)
-    track = sample(chosen, choice.label, duration_s, seed, loop)
+    track = sample(chosen, choice.label, duration_s, seed, loop, look_at)
     note = unseen_note(chosen, choice.label, choice.code)
     return Sampled(track, choice, note, chosen.tracks_are_clean, chosen.family)
 
 
-def sample(model: Model, label: int, duration_s: float, seed: int, loop: bool = False) -> GazeTrack:
+def sample(
+    model: Model, label: int, duration_s: float, seed: int, loop: bool = False, look_at: LookAt | None = None
+) -> GazeTrack:
     """A duration_s track (60 Hz, time from 0) for one class label of a loaded model; ``loop``
-    (event model only): the last frame equals the first and leads into it like any other."""
+    (event model only): the last frame equals the first and leads into it like any other; ``look_at``
+    (event model only, not with ``loop``): the eyes hold its targets (gan.events.directed)."""
     if not 0 < duration_s <= MAX_TRACK_S:
         raise InputError(f"duration must be more than 0 s and at most {MAX_TRACK_S:g} s, not {duration_s:g} s")
     classes = model.meta["architecture"]["classes"]
@@ -138,16 +147,31 @@ def sample(model: Model, label: int, duration_s: float, seed: int, loop: bool = 
         raise InputError(f"label {label} is outside the model's {classes} classes")
     if loop and not model.is_event_model:
         raise InputError("--loop needs the event model (the default); the paper model's tracks do not loop")
+    if look_at is not None:
+        _check_look_at(model, look_at, duration_s, loop)
     frames = int(round(duration_s * RATE_HZ)) + 1
     with threadpool_limits(1):  # multithreaded BLAS sums in another order: the same seed must give the same bytes
         if model.is_event_model:
-            raw = event_sampling.track(model, label, frames, seed, loop)
+            raw = event_sampling.track(model, label, frames, seed, loop, look_at)
             blink = raw[:, 3].astype(np.uint8)
         else:
             channels, _ = generate_channels(model.generator, label, frames, seed)
             raw = model.normaliser.decode(channels)
             blink = blinks.sample(model.meta["blinks"], label, frames, np.random.default_rng([seed, 1]))
     return GazeTrack(np.arange(frames) / RATE_HZ, raw[:, 0], raw[:, 1], raw[:, 2], blink)
+
+
+def _check_look_at(model: Model, look_at: LookAt, duration_s: float, loop: bool) -> None:
+    """InputError where the look-at targets cannot direct this clip."""
+    if not model.is_event_model:
+        raise InputError("--look-at needs the event model (the default); the paper model makes whole windows")
+    if loop:
+        raise InputError("--look-at and --loop do not go together: a directed clip ends where its targets leave it")
+    first = float(look_at.targets.time[0])
+    if first >= duration_s:
+        raise InputError(
+            f"the first look-at target comes at {first:g} s, at or after the clip's end ({duration_s:g} s)"
+        )
 
 
 def sample_windows(model: Model, labels: np.ndarray, rng: np.random.Generator) -> np.ndarray:

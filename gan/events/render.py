@@ -20,6 +20,12 @@ next landing point; s_{i+1} = s_i + d_i + D_i.
   gain * (1 - exp(-d / time_constant)) of the way by its end (``motion.toward_next``, fitted by
   gan.events.scanpath.fit_toward_next), so the saccade that follows covers the rest: its main-sequence
   duration is that of the remaining amplitude.
+- Held fixations (a directed clip's fixations on a target, gan.events.directed): the fitted in-fixation
+  motion is mostly the recordings' tracker noise (a median step of 0.2 deg per frame), and integrated
+  it wanders 4 deg (95th percentile) from where a fixation landed, which a look at a target cannot
+  do. A held fixation moves with the same velocity process scaled by ``HOLD_DRIFT_SCALE`` and through a
+  leaky integral of time constant ``HOLD_DRIFT_S`` (the eyes' fixational corrections pull the gaze back
+  onto the target): still never still, but within about a degree of the target.
 - Pupil (mm): the label's slow level (gan.events.training_data.fit_pupil) plus the clip's offset (drawn once,
   of the fitted spread between segments) and the stationary AR(1) wander within a clip (the fitted
   spread and time constant) through the same 1 s mean the fit saw, plus
@@ -62,6 +68,8 @@ PUPIL_MAX_STEP_MM = 0.1
 COUPLE_WINDOW_S = 0.5
 LOOP_BLEND_S = 2.0
 ACTIVITY_S = 5.0
+HOLD_DRIFT_SCALE = 0.2
+HOLD_DRIFT_S = 0.1
 LEVEL_MEAN_FRAMES = int(PUPIL_LEVEL_S * RATE_HZ) | 1  # 61: the slow level's running mean, as fitted
 
 
@@ -71,7 +79,7 @@ def saccade_profile(w: np.ndarray) -> np.ndarray:
     return w * w * (6.0 - 8.0 * w + 3.0 * w * w)
 
 
-def _amplitudes(yaw: np.ndarray, pitch: np.ndarray) -> np.ndarray:
+def landing_amplitudes(yaw: np.ndarray, pitch: np.ndarray) -> np.ndarray:
     """(n - 1,) angles (deg) between consecutive landing points."""
     d = angles_to_directions(yaw, pitch)
     return np.degrees(np.arccos(np.clip(np.sum(d[1:] * d[:-1], axis=-1), -1.0, 1.0)))
@@ -89,7 +97,7 @@ def _timeline(events: np.ndarray, yaw, pitch, frames: int, phase: float, loop: b
     """Fixation starts s (s), durations d (s), saccade durations D (s) and the count of events used;
     ``share``: (n,) the share of the jump to the next landing point that each fixation drifts."""
     durations = events[:, 0].astype(np.float64).copy()
-    saccades = _saccade_durations(_amplitudes(yaw, pitch) * (1.0 - share[:-1]))
+    saccades = saccade_durations(landing_amplitudes(yaw, pitch) * (1.0 - share[:-1]))
     end = (frames - 1) / RATE_HZ
     if not loop:
         first = -phase * durations[0]
@@ -107,7 +115,7 @@ def _timeline(events: np.ndarray, yaw, pitch, frames: int, phase: float, loop: b
     return starts, np.append(durations[:m], durations[0]), saccades, m + 1
 
 
-def _saccade_durations(amplitudes_deg: np.ndarray) -> np.ndarray:
+def saccade_durations(amplitudes_deg: np.ndarray) -> np.ndarray:
     """Main-sequence durations (s) of saccades of ``amplitudes_deg``."""
     return MS_SLOPE_S_PER_DEG * amplitudes_deg + MS_INTERCEPT_S
 
@@ -115,8 +123,8 @@ def _saccade_durations(amplitudes_deg: np.ndarray) -> np.ndarray:
 def _loop_return(yaw, pitch, m: int, share: float) -> float:
     """Duration (s) of the saccade from event m - 1 back to event 0's landing point, event m - 1 having drifted
     ``share`` of the way."""
-    amplitude = _amplitudes(np.array([yaw[m - 1], yaw[0]]), np.array([pitch[m - 1], pitch[0]]))[0]
-    return float(_saccade_durations(amplitude * (1.0 - share)))
+    amplitude = landing_amplitudes(np.array([yaw[m - 1], yaw[0]]), np.array([pitch[m - 1], pitch[0]]))[0]
+    return float(saccade_durations(amplitude * (1.0 - share)))
 
 
 def _drift(motion: dict, count: int, rng: np.random.Generator) -> np.ndarray:
@@ -133,7 +141,7 @@ def _drift(motion: dict, count: int, rng: np.random.Generator) -> np.ndarray:
     return np.stack(columns, axis=1)
 
 
-def _toward_next_shares(motion: dict, durations_s: np.ndarray) -> np.ndarray:
+def toward_next_shares(motion: dict, durations_s: np.ndarray) -> np.ndarray:
     """(n,) share of the jump to the next landing point each fixation drifts (0 without a fit)."""
     fit = motion.get("toward_next")
     if fit is None:
@@ -142,12 +150,21 @@ def _toward_next_shares(motion: dict, durations_s: np.ndarray) -> np.ndarray:
 
 
 def render_gaze(
-    events: np.ndarray, motion: dict, frames: int, rng: np.random.Generator, loop: bool = False
+    events: np.ndarray,
+    motion: dict,
+    frames: int,
+    rng: np.random.Generator,
+    loop: bool = False,
+    held: np.ndarray | None = None,
 ) -> np.ndarray:
-    """(frames, 2) yaw, pitch (deg) of the gaze along (n, 3) events (duration s, x, y)."""
+    """(frames, 2) yaw, pitch (deg) of the gaze along (n, 3) events (duration s, x, y). ``held``: (n,) True
+    for a directed clip's fixations on a target (gan.events.directed): then the first event starts at
+    frame 0, so the events' own timing is kept, and a held fixation drifts towards no next landing."""
     yaw, pitch = device_to_angles(events[:, 1], events[:, 2])
     phase = rng.random()
-    share = _toward_next_shares(motion, events[:, 0])
+    share = toward_next_shares(motion, events[:, 0])
+    if held is not None:
+        phase, share = 0.0, np.where(held, 0.0, share)
     starts, durations, saccades, used = _timeline(events, yaw, pitch, frames, phase, loop, share)
     index = np.arange(used) if not loop else np.append(np.arange(used - 1), 0)
     base = np.stack([yaw, pitch], axis=1)
@@ -166,6 +183,8 @@ def render_gaze(
     event = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, used - 1)
     since = times - starts[event]
     drift = moved - moved[np.minimum(landing[event], len(times) - 1)]
+    if held is not None:
+        drift = _held_drift(drift, velocity, landing, event, held[index])
     pace = np.clip(since / np.maximum(durations[event], 1e-9), 0.0, 1.0)[:, None]
     gaze = base[event] + drift + heading[event] * pace
     leaving = np.minimum(np.ceil((starts + durations) * RATE_HZ - 1e-9).astype(int) - offset - 1, len(times) - 1)
@@ -173,10 +192,24 @@ def render_gaze(
     if in_saccade.any():
         e = event[in_saccade]
         random = moved[np.maximum(leaving[e], 0)] - moved[np.minimum(landing[e], len(times) - 1)]
+        if held is not None:
+            random = np.where(held[index][e][:, None], drift[np.maximum(leaving[e], 0)], random)
         origin = base[e] + random + heading[e]
         share_done = saccade_profile((since[in_saccade] - durations[e]) / saccades[e])[:, None]
         gaze[in_saccade] = (1 - share_done) * origin + share_done * base[e + 1]
     return gaze[-offset:]
+
+
+def _held_drift(drift, velocity: np.ndarray, landing: np.ndarray, event: np.ndarray, held: np.ndarray) -> np.ndarray:
+    """(frames, 2) ``drift`` (deg) with the frames of held fixations (``held``, per used event) replaced by
+    the motion that holds a target: ``velocity`` scaled by ``HOLD_DRIFT_SCALE`` through a leaky integral
+    of time constant ``HOLD_DRIFT_S``, restarted at each landing (module docstring)."""
+    leak = float(np.exp(-1.0 / (HOLD_DRIFT_S * RATE_HZ)))
+    leaky = np.stack([noise.ar1_filter(leak, velocity[:, axis]) for axis in range(2)], axis=1)
+    start = np.minimum(landing[event], len(leaky) - 1)
+    since = np.maximum(np.arange(len(leaky)) - start, 0)
+    restarted = leaky - leaky[start] * (leak**since)[:, None]
+    return np.where(held[event][:, None], HOLD_DRIFT_SCALE * restarted, drift)
 
 
 def render_pupil(pupil: dict, motion: dict, frames: int, rng: np.random.Generator, loop: bool = False) -> np.ndarray:
@@ -252,12 +285,19 @@ def drop_edge_blinks(flags: np.ndarray) -> np.ndarray:
 
 
 def render(
-    events: np.ndarray, motion: dict, pupil: dict, flags: np.ndarray, rng: np.random.Generator, loop: bool = False
+    events: np.ndarray,
+    motion: dict,
+    pupil: dict,
+    flags: np.ndarray,
+    rng: np.random.Generator,
+    loop: bool = False,
+    held: np.ndarray | None = None,
 ) -> np.ndarray:
     """(frames, 4) x, y (device space), pupil (mm), blink (0/1) for fixation events, the label's pupil
-    fit and renewal-model blink flags (frames = len(flags)); ``loop``: the last frame equals the first."""
+    fit and renewal-model blink flags (frames = len(flags)); ``loop``: the last frame equals the first;
+    ``held``: a directed clip's fixations on target (render_gaze)."""
     frames = len(flags)
-    gaze = render_gaze(events, motion, frames, rng, loop)
+    gaze = render_gaze(events, motion, frames, rng, loop, held)
     diameter = render_pupil(pupil, motion, frames, rng, loop)
     blink = couple_blinks(flags, gaze[:, 0], gaze[:, 1], motion["blink_coupling"]["probability"], rng)
     blink = shorten_blinks(blink, int(round(covered_after_s() * RATE_HZ)))

@@ -18,10 +18,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from gazeexport.core.targets import LookAt
+
 from ..common import blinks
 from ..common.embedding_numpy import embed_labels, label_digits
 from ..data.labels import Conditioning
-from . import render
+from . import directed, render
 from .scanpath import RATE_HZ
 
 MIN_LOG_STD = -4.0  # the smallest log standard deviation of a mixture component (gan.events.mdn uses it too)
@@ -31,6 +33,7 @@ BURN_IN = 2
 MAX_FIXATION_S = 4.0
 SEQUENCE = 16  # events per step of the chain (the GAN's length) and per burn-in unit
 ADDITIVE_RIDGE = 1e-2
+STREAM_CHUNK_S = 60.0  # seconds of scanpath an EventStream draws at a time
 
 
 def _leaky(v: np.ndarray) -> np.ndarray:
@@ -208,12 +211,35 @@ def _pupil(model, label: int) -> dict:
     return model.meta["pupil"] | {"level_mm": pupil_offset(model.meta["pupil"], label)}
 
 
-def track(model, label: int, frames: int, seed: int, loop: bool = False) -> np.ndarray:
-    """(frames, 4) x, y, pupil_mm, blink of one clip for one class label, deterministic per seed."""
+class EventStream:
+    """The model's fixation events (duration s, x, y) for one label, one at a time: __call__ gives the
+    next, drawing scanpaths of ``STREAM_CHUNK_S`` as they are used up."""
+
+    def __init__(self, model, label: int, rng: np.random.Generator):
+        self.model, self.label, self.rng = model, label, rng
+        self.events, self.used = np.empty((0, 3)), 0
+
+    def __call__(self) -> np.ndarray:
+        if self.used == len(self.events):
+            labels = np.array([self.label])
+            self.events = self.model.generator.scanpaths(self.model.meta["scale"], labels, STREAM_CHUNK_S, self.rng)[0]
+            self.used = 0
+        self.used += 1
+        return self.events[self.used - 1]
+
+
+def track(model, label: int, frames: int, seed: int, loop: bool = False, look_at: LookAt | None = None) -> np.ndarray:
+    """(frames, 4) x, y, pupil_mm, blink of one clip for one class label, deterministic per seed;
+    ``look_at``: the eyes hold its targets (gan.events.directed) instead of looking about freely."""
     rng = np.random.default_rng([seed, 2])
-    events = model.generator.scanpaths(model.meta["scale"], np.array([label]), frames / RATE_HZ, rng)[0]
+    held = None
+    if look_at is None:
+        events = model.generator.scanpaths(model.meta["scale"], np.array([label]), frames / RATE_HZ, rng)[0]
+    else:
+        stream = EventStream(model, label, rng)
+        events, held = directed.directed_events(stream, look_at, frames / RATE_HZ, model.meta["motion"], rng)
     flags = blinks.sample(model.meta["blinks"], label, frames, np.random.default_rng([seed, 1]))
-    return render.render(events, model.meta["motion"], _pupil(model, label), flags, rng, loop)
+    return render.render(events, model.meta["motion"], _pupil(model, label), flags, rng, loop, held)
 
 
 def windows(model, labels: np.ndarray, frames: int, rng: np.random.Generator) -> np.ndarray:
