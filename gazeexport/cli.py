@@ -201,6 +201,17 @@ def _character(rig_name, profile, maps, character, lids_only=False):
     is_flag=True,
     help="Make a looping clip: the last frame equals the first and leads into it like any other frame.",
 )
+@click.option(
+    "--look-at",
+    "look_at",
+    type=click.Path(path_type=Path),
+    help="Targets CSV (time,x,y in device space; see docs/directing.md): the eyes hold each target from its time on.",
+)
+@click.option(
+    "--attention",
+    type=float,
+    help="With --look-at: the share of each hold on the target, above 0 to 1 (default 0.75); the rest are glances.",
+)
 @_character_options
 @_output_option
 @click.option(
@@ -221,6 +232,8 @@ def sample(
     fps,
     chosen,
     loop,
+    look_at,
+    attention,
     rig_name,
     profile,
     maps,
@@ -239,12 +252,23 @@ def sample(
 
     seconds, seed_value = parse_duration(duration), parse_seed(seed)
     jobs.sample(
-        jobs.Clip(code, seconds, seed_value, chosen, loop),
+        jobs.Clip(code, seconds, seed_value, chosen, loop, _look_at(look_at, attention)),
         _character(rig_name, profile, maps, character, lids_only),
         jobs.Outputs(output, formats, force, flatten=flatten, plot=plot),
         jobs.Motion(fps, focus_distance, not no_filter),
         click.echo,
     )
+
+
+def _look_at(path: Path | None, attention: float | None):
+    """The --look-at targets with --attention (gazeexport.core.targets.LookAt), None without --look-at."""
+    if path is None:
+        if attention is not None:
+            raise InputError("--attention is the share of time on a --look-at target: give --look-at too")
+        return None
+    from gazeexport.core.targets import DEFAULT_ATTENTION, LookAt, read_look_at_csv
+
+    return LookAt(read_look_at_csv(path), DEFAULT_ATTENTION if attention is None else attention)
 
 
 @cli.command()

@@ -21,6 +21,7 @@ from gazeexport.core.atomic import check_writable, write_files
 from gazeexport.core.errors import InputError, missing_extra
 from gazeexport.core.files import shown
 from gazeexport.core.rates import ANIMATION_FPS
+from gazeexport.core.targets import LookAt
 from gazeexport.core.track import GazeTrack
 from gazeexport.formats.suffixes import (
     ANIM_ONLY,
@@ -76,13 +77,14 @@ class Motion:
 @dataclass(frozen=True)
 class Clip:
     """What to sample: an OCEAN code (gan.data.labels), its length, the seed, the model (None: the default),
-    and whether the clip loops."""
+    whether the clip loops, and the look-at targets its eyes hold (None: they look about freely)."""
 
     code: str
     duration_s: float = 30.0
     seed: int = 0
     model: str | None = None
     loop: bool = False
+    look_at: LookAt | None = None
 
     @property
     def label(self) -> str:
@@ -179,7 +181,7 @@ def _sampled(clip: Clip):
     """The clip's gan.sampling.Sampled."""
     from gan.sampling import sample_code
 
-    return sample_code(clip.code, clip.duration_s, clip.seed, clip.model, clip.loop)
+    return sample_code(clip.code, clip.duration_s, clip.seed, clip.model, clip.loop, clip.look_at)
 
 
 def _check_motion(motion: Motion) -> None:
