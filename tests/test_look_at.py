@@ -1,6 +1,8 @@
 """Directed gaze (`sample --look-at`): the targets file, holding targets as the exported file plays them,
 latencies at target changes, glances at the asked share, and bad input."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -147,3 +149,15 @@ def test_options_that_cannot_direct_a_clip(tmp_path, capsys, options, message):
 def test_attention_without_targets_is_refused(tmp_path, capsys):
     status = main(["sample", "--ocean", "HMLHL", "--attention", "0.5", "-o", str(tmp_path / "o.glb")])
     assert status == 2 and "give --look-at too" in capsys.readouterr().err
+
+
+def test_the_example_targets_make_valid_files(tmp_path, capsys):
+    from gazeexport.validate import validate_file
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "look_at.csv"
+    out = tmp_path / "directed.glb"
+    args = ["sample", "--ocean", "HMLHL", "--duration", "10s", "--look-at", str(example), "-o", str(out)]
+    assert main([*args, "--format", "glb,usda,vrma"]) == 0
+    capsys.readouterr()
+    for name in ("directed.glb", "directed.usda", "directed.vrma"):
+        assert validate_file(tmp_path / name).count("error") == 0
