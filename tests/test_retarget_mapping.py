@@ -15,8 +15,8 @@ import pytest
 from gazeexport.cli import main
 from gazeexport.core.errors import InputError
 from gazeexport.retarget.mapping import character_for
+from gazeexport.retarget.mapping.scene import Scene, SceneNode
 from gazeexport.retarget.motion import retarget
-from gazeexport.retarget.scene import Scene, SceneNode
 from helpers.glb_files import glb_of
 from helpers.scenes import behaviour, gaze_after, scene_with
 from helpers.tracks import write_track_csv

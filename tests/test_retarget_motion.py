@@ -13,8 +13,8 @@ import pytest
 from gazeexport.core.gaze import angles_to_directions
 from gazeexport.core.rotation import quaternion_matrix
 from gazeexport.retarget.mapping import character_for
+from gazeexport.retarget.mapping.scene import Scene, SceneNode
 from gazeexport.retarget.motion import retarget
-from gazeexport.retarget.scene import Scene, SceneNode
 from helpers.scenes import behaviour, gaze_after, scene_with
 
 

@@ -20,8 +20,8 @@ from gazeexport.formats.suffixes import CHARACTERS, USD, same_container, suffix
 from ..animation.animate import Behaviour, check_focus
 from . import gltf_asset
 from .mapping import Character, character_for
+from .mapping.scene import Scene
 from .motion import retarget
-from .scene import Scene
 
 VRM_EXTENSIONS = frozenset({"VRM", "VRMC_vrm"})
 

@@ -38,7 +38,7 @@ from gazeexport.formats.gltf_files import buffer_data, linked_file, parse_gltf, 
 from gazeexport.formats.gltf_schema import check_document
 from gazeexport.formats.suffixes import GLTF_CONTAINERS, suffix
 
-from .scene import Scene, SceneNode
+from .mapping.scene import Scene, SceneNode
 from .shapes import GltfShapes
 
 MAX_COUNT = 1 << 28

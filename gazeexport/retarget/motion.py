@@ -28,8 +28,8 @@ from gazeexport.core.gaze import angles_to_directions, continuous_sign, converge
 from gazeexport.core.rotation import matrix_quaternion, multiply
 
 from ..animation.animate import Behaviour
-from .mapping import Character
-from .scene import Scene
+from .mapping import Character, GazeBy
+from .mapping.scene import Scene
 
 
 def _mapped(angle: np.ndarray, positive: tuple[float, float], negative: tuple[float, float]) -> np.ndarray:
@@ -68,18 +68,18 @@ def retarget(behaviour: Behaviour, character: Character, scene: Scene, focus_m: 
     channels: dict[str, np.ndarray] = {"eyeBlinkLeft": behaviour.closure, "eyeBlinkRight": behaviour.closure}
     rotations: dict[int, np.ndarray] = {}
     for side, (yaw_out, pitch_out) in mapped_angles(behaviour, character, focus_m).items():
-        if character.gaze_by == "bones":
+        if character.gaze_by is GazeBy.BONES:
             rotations[character.eyes[side]] = _joint_rotations(
                 yaw_out, pitch_out, character, scene, character.eyes[side]
             )
-        elif character.gaze_by == "morphs":
+        elif character.gaze_by is GazeBy.MORPHS:
             toward_left, up = look_weights(yaw_out, pitch_out, ranges["outward"][0], ranges["up"][0])
             outward = toward_left if side == "Left" else -toward_left
             channels[f"eyeLookOut{side}"] = np.clip(outward, 0.0, 1.0)
             channels[f"eyeLookIn{side}"] = np.clip(-outward, 0.0, 1.0)
             channels[f"eyeLookUp{side}"] = np.clip(up, 0.0, 1.0)
             channels[f"eyeLookDown{side}"] = np.clip(-up, 0.0, 1.0)
-    if character.gaze_by == "expressions":
+    if character.gaze_by is GazeBy.EXPRESSIONS:
         # VRM's lookAt: one gaze for both eyes; expressions use the outward map both ways (as the VRM runtimes do).
         yaw = _mapped(behaviour.yaw, ranges["outward"], ranges["outward"])
         pitch = _mapped(behaviour.pitch, ranges["up"], ranges["down"])

@@ -45,7 +45,7 @@ from gazeexport.formats.usd import set_time_samples, tf_reason, usdz_bytes
 from gazeexport.formats.usd_files import check_composed, check_dependencies, open_layers
 
 from .mapping import Character
-from .scene import Scene, SceneNode
+from .mapping.scene import Scene, SceneNode
 
 ANIMATION_NAME = "Gaze"
 FLOAT_MAX = float(np.finfo(np.float32).max)  # a SkelAnimation's translations are float3

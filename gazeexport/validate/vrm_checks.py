@@ -9,7 +9,7 @@ still checked. Every finding names its JSON path (``$.extensions.VRMC_vrm.humano
 An **error** is what a schema forbids (a required field missing, a wrong type or enum value, an
 index naming no node or no morph target), what a specification says must not be (two human bones
 on one node, a custom expression named like a preset, scale keys on a .vrma's human bone), or a
-lookAt range map that retargeting refuses (mapping.range_map_problem: an input above 0 and at most
+lookAt range map that retargeting refuses (mapping.vrm.range_map_problem: an input above 0 and at most
 180 degrees, an output from 0 to 90). A **warning** is what loads but is odd: names runtimes ignore,
 weights outside [0, 1], a spec version these checks do not know, VRM 0.x bones its README's table
 marks required though its schema does not.
@@ -28,7 +28,7 @@ from gazeexport.formats.accessors import AccessorReader
 from gazeexport.formats.gltf_files import buffer_data, read_gltf
 from gazeexport.formats.gltf_schema import Mesh, typed
 from gazeexport.formats.suffixes import VRMA, suffix
-from gazeexport.retarget.mapping import range_map_problem
+from gazeexport.retarget.mapping.vrm import range_map_problem
 
 from .gltf_checks import guarded
 from .report import FileReport
@@ -377,7 +377,7 @@ def _target_count(mesh: Mesh) -> int:
 
 def _check_range_map(context: _Context, where: str, source: tuple[str, object], target: tuple[str, object]) -> None:
     """An error for each of a lookAt range map's input (``source``: field name, value) and output (``target``)
-    that mapping.range_map_problem refuses; an absent one (UNSET) takes its default and passes."""
+    that mapping.vrm.range_map_problem refuses; an absent one (UNSET) takes its default and passes."""
     for (field_name, number), is_input in ((source, True), (target, False)):
         problem = None if number is UNSET else range_map_problem(number, is_input)
         if problem:

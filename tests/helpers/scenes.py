@@ -6,7 +6,7 @@ import numpy as np
 
 from gazeexport.animation.animate import Behaviour
 from gazeexport.core.rotation import quaternion_matrix
-from gazeexport.retarget.scene import Scene, SceneNode
+from gazeexport.retarget.mapping.scene import Scene, SceneNode
 
 
 def behaviour(yaw: float, pitch: float, frames: int = 3, closure: float = 0.0) -> Behaviour:
