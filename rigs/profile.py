@@ -10,6 +10,8 @@ names a family uses. ``source`` says where names are looked up:
 - ``vrm1`` / ``vrm0``: VRM humanoid bone names and expression (blend shape) preset names.
 ``gaze.by`` is ``bones`` (turn eye joints, ``limits`` in degrees), ``morphs`` (ARKit eyeLook*
 weights reaching 1 at ``horizontal`` / ``vertical`` degrees) or ``lookAt`` (as the VRM file says).
+Retargeting has one strategy per pair it reads: ``names`` with ``bones`` or ``morphs``, ``vrm1`` or ``vrm0``
+with ``lookAt`` (gazeexport.retarget.mapping); it refuses a profile with any other pair.
 """
 
 from __future__ import annotations
