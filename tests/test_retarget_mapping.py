@@ -275,3 +275,15 @@ def test_vrm_lookat_range_values_must_mean_an_angle(field, value, expected):
     scene.extensions["VRMC_vrm"]["lookAt"]["rangeMapVerticalUp"][field] = value
     with pytest.raises(InputError, match=f"rangeMapVerticalUp.{field} .*{expected}"):
         character_for(scene, "auto")
+
+
+def test_a_profile_whose_source_and_gaze_no_strategy_reads_is_refused_in_one_line(monkeypatch):
+    """A profile file pairing names with a VRM lookAt (which only a VRM file has) is refused, not a crash."""
+    import gazeexport.retarget.mapping as mapping
+    from rigs.profile import Profile
+
+    odd = Profile("odd", "Odd", 1, "names", gaze={"by": "lookAt"})
+    monkeypatch.setattr(mapping, "load_profiles", lambda: {"odd": odd})
+    scene = scene_with([("LeftEye", None, 0.03, []), ("RightEye", None, -0.03, [])])
+    with pytest.raises(InputError, match="^rig profile odd: source 'names' with gaze.by 'lookAt' is not supported"):
+        character_for(scene)

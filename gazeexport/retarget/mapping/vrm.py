@@ -5,6 +5,11 @@ Gaze ranges: every direction (outward, inward, up, down) maps an eye angle a (de
 to min(|a|, input_max) / input_max * output: degrees of joint rotation (a bone lookAt) or a
 morph weight (an expression lookAt), from the file's range maps, as the VRM specifications
 define them.
+
+The humanoid and the expressions are read as gltf_schema types them (``part``: the reading that checked
+the file); the lookAt is read from the JSON itself, since its range maps get this module's stricter check
+(range_map_problem) with its own messages, which the typed reading (a float for every number, inputs above
+0 refused before that check) would change.
 """
 
 from __future__ import annotations
@@ -12,15 +17,19 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, TypeVar
+
+from msgspec import Struct
 
 from gazeexport.core.errors import InputError
+from gazeexport.formats.gltf_schema import typed
 from rigs.profile import Profile
 
 from .scene import Scene
 from .types import Found, Gaze, GazeBy, MorphDrive, NoGaze
 
 VRM_LOOK = ("lookDown", "lookLeft", "lookRight", "lookUp")  # the look expression channels, sorted
+Part = TypeVar("Part", bound=Struct)
 MAX_INPUT_DEG = 180.0  # a range map's input: degrees off straight ahead
 MAX_OUTPUT = 90.0  # a range map's output: degrees (no eye turns further in its socket) or a weight (clipped to 1)
 
@@ -128,6 +137,17 @@ class Vrm(ABC):
 
     def look_note(self, drives: list[MorphDrive], source: str, lids_only: bool) -> str | None:
         return None
+
+    def part(self, key: str, kind: type[Part]) -> Part:
+        """The extension's ``key`` object read as gltf_schema's ``kind`` (absent or null: kind's defaults), the
+        reading that checked the file; InputError with its JSON path for a part that breaks it."""
+        value = self.extension.get(key)
+        if value is None:
+            return kind()
+        try:
+            return typed(value, kind, f"$.extensions.{self.EXTENSION}.{key}")
+        except ValueError as error:
+            raise InputError(str(error)) from None
 
     def humanoid_nodes(self, nodes) -> list[int]:
         """Of the node indices a humanoid gives, those that name a node mapping may use."""

@@ -9,6 +9,12 @@ taken as linear; vrm.py).
 
 from __future__ import annotations
 
+from functools import cached_property
+
+from msgspec import UNSET
+
+from gazeexport.formats.gltf_schema import BlendShapeMaster, Vrm0Humanoid
+
 from .types import MorphDrive, has_target
 from .vrm import LookAtLayout, Vrm
 
@@ -33,20 +39,26 @@ class Vrm0(Vrm):
     EXTENSION = "VRM"
     LOOK_AT = LOOK_AT
 
+    @cached_property
+    def humanoid(self) -> Vrm0Humanoid:
+        return self.part("humanoid", Vrm0Humanoid)
+
+    @cached_property
+    def blend_shape_master(self) -> BlendShapeMaster:
+        return self.part("blendShapeMaster", BlendShapeMaster)
+
     def joint_hits(self, semantic: str) -> tuple[list[int], str]:
         wanted = self.profile.joints.get(semantic, ())
-        bones = (self.extension.get("humanoid") or {}).get("humanBones") or []
-        nodes = [b.get("node") for b in bones if isinstance(b, dict) and b.get("bone") in wanted]
+        nodes = [b.node for b in self.humanoid.human_bones or () if b.bone in wanted]
         return self.humanoid_nodes(nodes), f"humanoid {' / '.join(wanted)}"
 
     def binds(self, channel: str, preset: str) -> list[MorphDrive]:
-        groups = (self.extension.get("blendShapeMaster") or {}).get("blendShapeGroups") or []
-        drives = []
-        for group in groups:
-            if isinstance(group, dict) and str(group.get("presetName", "")).lower() == preset:
-                for bind in group.get("binds") or []:
-                    for node_index, node in self.scene.candidates():
-                        if node.mesh == bind.get("mesh") and has_target(self.scene, node_index, bind.get("index")):
-                            weight = float(bind.get("weight", 100.0)) / 100.0
-                            drives.append(MorphDrive(channel, node_index, bind["index"], weight))
-        return drives
+        """Every bind of the groups whose presetName is ``preset`` (any case), on each node holding its mesh."""
+        groups = self.blend_shape_master.blend_shape_groups or ()
+        binds = [b for g in groups if (g.preset_name or "").lower() == preset for b in g.binds or ()]
+        return [
+            MorphDrive(channel, node_index, bind.index, (100.0 if bind.weight is UNSET else bind.weight) / 100.0)
+            for bind in binds
+            for node_index, node in self.scene.candidates()
+            if node.mesh == bind.mesh and has_target(self.scene, node_index, bind.index)
+        ]

@@ -7,6 +7,12 @@ Eyes: the humanoid's ``humanBones`` object (bone name -> node). Morph targets: t
 
 from __future__ import annotations
 
+from functools import cached_property
+
+from msgspec import UNSET
+
+from gazeexport.formats.gltf_schema import Expressions, Humanoid
+
 from .types import MorphDrive, has_target
 from .vrm import LookAtLayout, Vrm
 
@@ -31,20 +37,26 @@ class Vrm1(Vrm):
     EXTENSION = "VRMC_vrm"
     LOOK_AT = LOOK_AT
 
+    @cached_property
+    def humanoid(self) -> Humanoid:
+        return self.part("humanoid", Humanoid)
+
+    @cached_property
+    def expressions(self) -> Expressions:
+        return self.part("expressions", Expressions)
+
     def joint_hits(self, semantic: str) -> tuple[list[int], str]:
         wanted = self.profile.joints.get(semantic, ())
-        bones = (self.extension.get("humanoid") or {}).get("humanBones") or {}
-        nodes = [(bones.get(b) or {}).get("node") for b in wanted]
+        bones = self.humanoid.human_bones or {}
+        nodes = [bone.node for name in wanted if (bone := bones.get(name)) is not None]
         return self.humanoid_nodes(nodes), f"humanoid {' / '.join(wanted)}"
 
     def binds(self, channel: str, preset: str) -> list[MorphDrive]:
-        expressions = self.extension.get("expressions") or {}
-        expression = (
-            (expressions.get("preset") or {}).get(preset) or (expressions.get("custom") or {}).get(preset) or {}
-        )
-        drives = []
-        for bind in expression.get("morphTargetBinds") or []:
-            node, index = bind.get("node"), bind.get("index")
-            if has_target(self.scene, node, index):
-                drives.append(MorphDrive(channel, node, index, float(bind.get("weight", 1.0))))
-        return drives
+        """The preset expression's binds (the custom one's when the file has no such preset), weights 0..1."""
+        expression = (self.expressions.preset or {}).get(preset) or (self.expressions.custom or {}).get(preset)
+        binds = (expression.morph_target_binds or []) if expression is not None else []
+        return [
+            MorphDrive(channel, bind.node, bind.index, 1.0 if bind.weight is UNSET else bind.weight)
+            for bind in binds
+            if has_target(self.scene, bind.node, bind.index)
+        ]
