@@ -124,13 +124,13 @@ def sample(model: Baseline, count: int, rng: np.random.Generator) -> np.ndarray:
             position = target
         out[index, :, :2] = gaze[BURN_IN:frames]
         out[index, :, 3] = blinks.sample(model.blink_model, 0, model.length, rng)
-    out[..., 2] = model.pupil_levels[rng.integers(len(model.pupil_levels), size=count)][:, None] + _ar1(
+    out[..., 2] = model.pupil_levels[rng.integers(len(model.pupil_levels), size=count)][:, None] + _simulate_ar1(
         model, count, rng
     )
     return out.astype(np.float32)
 
 
-def _ar1(model: Baseline, count: int, rng: np.random.Generator) -> np.ndarray:
+def _simulate_ar1(model: Baseline, count: int, rng: np.random.Generator) -> np.ndarray:
     """(count, T) stationary AR(1) series with the fitted autocorrelation and spread (mm)."""
     noise = rng.standard_normal((count, model.length)) * (model.pupil_spread * np.sqrt(1 - model.pupil_phi**2))
     series = np.empty((count, model.length))

@@ -127,7 +127,7 @@ def _quantiles(values: np.ndarray) -> list[float]:
     return np.quantile(values, np.linspace(0.0, 1.0, QUANTILES)).round(6).tolist()
 
 
-def _ar1(series: list[np.ndarray]) -> tuple[float, np.ndarray]:
+def _fit_ar1(series: list[np.ndarray]) -> tuple[float, np.ndarray]:
     """Least-squares AR(1) coefficient over separate series, and the residuals."""
     previous = np.concatenate([s[:-1] for s in series])
     current = np.concatenate([s[1:] for s in series])
@@ -322,7 +322,7 @@ def fit_motion(parts: list[Segment]) -> dict:
         chance += np.hypot(yaw[probe + span] - yaw[probe], pitch[probe + span] - pitch[probe]).tolist()
     motion = {}
     for axis, series in drift.items():
-        phi, residual = _ar1(series)
+        phi, residual = _fit_ar1(series)
         motion[f"drift_{axis}"] = {"phi": round(phi, 6), "residual_quantiles": _quantiles(residual)}
     motion["drift_activity_log_sd"] = round(activity_spread(parts), 6)
     motion["toward_next"] = toward
