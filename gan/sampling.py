@@ -9,7 +9,8 @@ Two kinds of checkpoint, told apart by their metadata's architecture:
 Blinks come from the checkpoint's blink model (gan.common.blinks) in both. Each set holds ``joint``
 and one model per trait (``O`` ... ``N``). Tracks are at the data's 60 Hz; durations above
 ``MAX_TRACK_S`` (gazeexport.core.limits: what can be animated) are refused (memory and time grow
-linearly: split longer clips).
+linearly: split longer clips). A loaded checkpoint is a ``Model``: its numpy network and its metadata decoded
+by gan.checkpoint_schema, which is what sampling reads.
 """
 
 from __future__ import annotations
@@ -26,19 +27,64 @@ from gazeexport.core.limits import MAX_TRACK_S
 from gazeexport.core.rates import RATE_HZ
 from gazeexport.core.track import GazeTrack
 
-from .checkpoint_schema import check_model
+from .checkpoint_schema import Checkpoint, check_model
 from .common import blinks
-from .common.checkpoint import Model, load_checkpoint
+from .common.checkpoint import load_checkpoint
 from .data.labels import JOINT, Conditioning, LabelChoice, choose_label, parse_code
 from .events import sampling as event_sampling
+from .events.fits import EventGANArchitecture, EventMDNArchitecture
 from .events.sampling import NumpyEventGenerator, NumpyEventMDN
-from .paper.generate import NumpyGenerator, generate_channels
+from .paper.generate import NumpyGenerator, PaperArchitecture, generate_channels
 from .paper.normaliser import Normaliser
 
 WEIGHTS = Path(__file__).with_name("weights")
 SHIPPED_SETS = {"events": WEIGHTS / "events", "paper": WEIGHTS / "paper"}
 SHIPPED = SHIPPED_SETS["events"]
-EVENT_MODELS = {"event-mdn": NumpyEventMDN, "event-cgan": NumpyEventGenerator}  # architecture.model -> numpy class
+EVENT_MODELS = {EventMDNArchitecture: NumpyEventMDN, EventGANArchitecture: NumpyEventGenerator}  # -> numpy class
+
+
+@dataclass(frozen=True)
+class Model:
+    """A generator checkpoint loaded for sampling: its numpy network and its metadata, typed (``checkpoint``)
+    and as read (``meta``: what sampling does not read, such as provenance and per-bin statistics)."""
+
+    generator: NumpyGenerator | NumpyEventGenerator | NumpyEventMDN
+    checkpoint: Checkpoint
+    meta: dict
+
+    @property
+    def name(self) -> str:
+        """Its conditioning's name: "joint" or a trait letter."""
+        return self.checkpoint.architecture.condition
+
+    @property
+    def conditioning(self) -> Conditioning:
+        return self.checkpoint.architecture.conditioning
+
+    @property
+    def is_event_model(self) -> bool:
+        return self.checkpoint.is_event_model
+
+    @property
+    def normaliser(self) -> Normaliser | None:
+        """The paper model's channel scale (None: an event model)."""
+        return self.checkpoint.normaliser
+
+    @property
+    def family(self) -> str:
+        """The kind of network, as a log line names it: "event MDN" (the default), "event GAN" or "paper cGAN"."""
+        return self.checkpoint.architecture.family
+
+    @property
+    def tracks_are_clean(self) -> bool:
+        """Whether the model's tracks are already what a viewer sees (the event model renders them so: no
+        tracker spikes, its fitted drift), so an export animates them as they are; the paper model's tracks
+        jitter like a tracker's and get the animation's saccade-preserving clean-up."""
+        return self.is_event_model
+
+    @property
+    def class_windows(self) -> dict[int, int]:
+        return self.checkpoint.class_windows
 
 
 def model_path(choice: str | Path | None, default: str = "events") -> Path:
@@ -51,32 +97,24 @@ def load_model(path: Path) -> Model:
     metadata is checked against gan.checkpoint_schema, its tensors by one forward pass on zeros
     for the first and last class (which must give finite values of the architecture's shape)."""
     tensors, meta = load_checkpoint(path)
-    check_model(meta, f"checkpoint {shown(path)}")
-    pupil = meta.get("pupil")
-    if isinstance(pupil, dict) and "level_sd_mm" in pupil:  # an earlier version's event model: one AR(1)
-        meta["pupil"] = {k: v for k, v in pupil.items() if not k.startswith("level_")} | {
-            "clip_offset_sd_mm": 0.0,
-            "wander_sd_mm": pupil["level_sd_mm"],
-            "wander_tau_s": pupil["level_tau_s"],
-        }
-    architecture = meta["architecture"]
-    labels = np.array([0, architecture["classes"] - 1])  # every embedding row there is: bins 0 and 2
+    checkpoint = check_model(meta, f"checkpoint {shown(path)}")
+    architecture = checkpoint.architecture
+    labels = np.array([0, architecture.classes - 1])  # every embedding row there is: bins 0 and 2
     try:
-        if architecture["model"] in EVENT_MODELS:
-            normaliser, generator = None, EVENT_MODELS[architecture["model"]](tensors, architecture)
-            out = generator.check(labels)
-        else:
-            normaliser = Normaliser(**meta["normaliser"])
+        if isinstance(architecture, PaperArchitecture):
             generator = NumpyGenerator(tensors, architecture)
-            out = generator(np.zeros((2, architecture["latent"]), np.float32), labels)
-            if out.shape != (2, 4, architecture["length"]):
-                raise ValueError(f"it makes windows of {out.shape[-1]} frames, not {architecture['length']}")
+            out = generator(np.zeros((2, architecture.latent), np.float32), labels)
+            if out.shape != (2, 4, architecture.length):
+                raise ValueError(f"it makes windows of {out.shape[-1]} frames, not {architecture.length}")
+        else:
+            generator = EVENT_MODELS[type(architecture)](tensors, architecture)
+            out = generator.check(labels)
     except (KeyError, TypeError, ValueError, IndexError) as error:
         reason = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise InputError(f"checkpoint {shown(path)}: its tensors do not fit its architecture ({reason})") from None
     if not all(np.isfinite(part).all() for part in (out if isinstance(out, tuple) else (out,))):
         raise InputError(f"checkpoint {shown(path)}: its generator gives non-finite values")
-    return Model(architecture["condition"], generator, normaliser, meta)
+    return Model(generator, checkpoint, meta)
 
 
 def load_named(choice: str | Path | None, conditioning: Conditioning, code: str) -> Model:
@@ -103,7 +141,7 @@ def unseen_note(model: Model, label: int, code: str) -> str | None:
     else None."""
     if not model.conditioning.is_joint or label in model.class_windows:
         return None
-    held = model.meta["blinks"].get("rate_range_per_min")
+    held = model.checkpoint.blinks.rate_range_per_min
     line = f"{code} is none of the {len(model.class_windows)} codes the model was trained on: composed from its bins"
     if held:
         line += (
@@ -133,7 +171,7 @@ def sample(model: Model, label: int, duration_s: float, seed: int, loop: bool = 
     (event model only): the last frame equals the first and leads into it like any other."""
     if not 0 < duration_s <= MAX_TRACK_S:
         raise InputError(f"duration must be more than 0 s and at most {MAX_TRACK_S:g} s, not {duration_s:g} s")
-    classes = model.meta["architecture"]["classes"]
+    classes = model.checkpoint.architecture.classes
     if not 0 <= label < classes:
         raise InputError(f"label {label} is outside the model's {classes} classes")
     if loop and not model.is_event_model:
@@ -141,12 +179,12 @@ def sample(model: Model, label: int, duration_s: float, seed: int, loop: bool = 
     frames = int(round(duration_s * RATE_HZ)) + 1
     with threadpool_limits(1):  # multithreaded BLAS sums in another order: the same seed must give the same bytes
         if model.is_event_model:
-            raw = event_sampling.track(model, label, frames, seed, loop)
+            raw = event_sampling.track(model.generator, model.checkpoint.event_fit, label, frames, seed, loop)
             blink = raw[:, 3].astype(np.uint8)
         else:
             channels, _ = generate_channels(model.generator, label, frames, seed)
             raw = model.normaliser.decode(channels)
-            blink = blinks.sample(model.meta["blinks"], label, frames, np.random.default_rng([seed, 1]))
+            blink = blinks.sample(model.checkpoint.blinks, label, frames, np.random.default_rng([seed, 1]))
     return GazeTrack(np.arange(frames) / RATE_HZ, raw[:, 0], raw[:, 1], raw[:, 2], blink)
 
 
@@ -154,8 +192,9 @@ def sample_windows(model: Model, labels: np.ndarray, rng: np.random.Generator) -
     """(W, T, 4) raw windows (x, y, pupil_mm, blink) for class labels: what the evidence compares
     (T: the paper model's window length, 300 frames, for both kinds)."""
     if model.is_event_model:
-        return event_sampling.windows(model, np.asarray(labels), 300, rng).astype(np.float32)
+        fit = model.checkpoint.event_fit
+        return event_sampling.windows(model.generator, fit, np.asarray(labels), 300, rng).astype(np.float32)
     noise = rng.standard_normal((len(labels), model.generator.latent)).astype(np.float32)
     raw = model.normaliser.decode(model.generator.windows(noise, np.asarray(labels)))
-    raw[..., 3] = [blinks.sample(model.meta["blinks"], int(label), raw.shape[1], rng) for label in labels]
+    raw[..., 3] = [blinks.sample(model.checkpoint.blinks, int(label), raw.shape[1], rng) for label in labels]
     return raw

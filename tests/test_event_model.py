@@ -1,34 +1,45 @@
 """The event models and the physiological renderer, on small data made here (no data set needed)."""
 
+import msgspec
 import numpy as np
 import pytest
 import torch
+from msgspec.structs import replace
 
-from gan.common.checkpoint import Model
+from gan.common.blinks import BlinkFit
 from gan.data.labels import JOINT, Conditioning
-from gan.events import calibration, noise, render, scanpath
+from gan.events import calibration, cgan, noise, render, scanpath
 from gan.events.cgan import EventGenerator
-from gan.events.mdn import COMPONENTS, ORDER, EventMDN
+from gan.events.fits import (
+    EventGANArchitecture,
+    EventMDNArchitecture,
+    EventModelFit,
+    EventScale,
+    MotionFit,
+    PupilFit,
+)
+from gan.events.mdn import COMPONENTS, HIDDEN, ORDER, EventMDN
 from gan.events.sampling import NumpyEventGenerator, NumpyEventMDN, track
 from gan.events.scanpath import Segment, fit_toward_next, fixation_spans, toward_next_share
 from gazeexport.core.gaze import angles_to_device, device_to_angles
 from helpers.tracks import make_hoppe
 
-SCALE = {"log_duration_mean": -1.8, "log_duration_std": 1.0}
-PUPIL = {
-    "offset_mm": [2.0] + [0.1] * 15,
-    "traits": 5,
-    "range_mm": [1.6, 3.2],
-    "clip_offset_sd_mm": 0.5,
-    "wander_sd_mm": 0.4,
-    "wander_tau_s": 8.0,
-}
-BLINKS = {"interval_shape": 2.0, "durations_frames": [0, 0, 0, 4, 6, 4, 2], "log_rate": [np.log(25.0)] + [0.0] * 15}
+SCALE = EventScale(log_duration_mean=-1.8, log_duration_std=1.0)
+PUPIL = PupilFit(
+    offset_mm=[2.0] + [0.1] * 15,
+    traits=5,
+    range_mm=[1.6, 3.2],
+    clip_offset_sd_mm=0.5,
+    wander_sd_mm=0.4,
+    wander_tau_s=8.0,
+)
+BLINKS = BlinkFit(interval_shape=2.0, durations_frames=[0, 0, 0, 4, 6, 4, 2], log_rate=[np.log(25.0)] + [0.0] * 15)
+ARCHITECTURE = EventMDNArchitecture(condition="joint", classes=243, order=ORDER, components=COMPONENTS, hidden=HIDDEN)
 
 
-def motion(drift: float = 0.02, coupling: float = 0.5, toward: float = 0.5) -> dict:
+def motion(drift: float = 0.02, coupling: float = 0.5, toward: float = 0.5) -> MotionFit:
     quantiles = np.linspace(-drift, drift, 201).tolist()
-    return {
+    fit = {
         "drift_yaw": {"phi": 0.5, "residual_quantiles": quantiles},
         "drift_activity_log_sd": 0.3,
         "drift_pitch": {"phi": 0.5, "residual_quantiles": quantiles},
@@ -36,21 +47,16 @@ def motion(drift: float = 0.02, coupling: float = 0.5, toward: float = 0.5) -> d
         "blink_coupling": {"probability": coupling},
         "toward_next": {"gain": toward, "time_constant_s": 0.8},
     }
+    return msgspec.convert(fit, MotionFit)
 
 
-def tiny_mdn(seed: int = 0) -> Model:
+FIT = EventModelFit(SCALE, motion(), PUPIL, BLINKS)
+
+
+def tiny_mdn(seed: int = 0) -> NumpyEventMDN:
     torch.manual_seed(seed)
     network = EventMDN(JOINT)
-    tensors = {k: v.detach().numpy() for k, v in network.state_dict().items()}
-    architecture = {
-        "model": "event-mdn",
-        "condition": "joint",
-        "components": COMPONENTS,
-        "order": ORDER,
-        "classes": 243,
-    }
-    meta = {"architecture": architecture, "scale": SCALE, "motion": motion(), "pupil": PUPIL, "blinks": BLINKS}
-    return Model("joint", NumpyEventMDN(tensors, architecture), None, meta)
+    return NumpyEventMDN({k: v.detach().numpy() for k, v in network.state_dict().items()}, ARCHITECTURE)
 
 
 def step_frames() -> np.ndarray:
@@ -76,16 +82,12 @@ def test_numpy_event_models_equal_torch():
     mdn, gan = EventMDN(JOINT).eval(), EventGenerator(Conditioning("O"))  # eval: no dropout, as a checkpoint is used
     context, labels = torch.randn(7, ORDER, 3), torch.arange(7) * 30
     logits, means, log_std = mdn(context, labels)
-    ours = NumpyEventMDN(
-        {k: v.numpy() for k, v in mdn.state_dict().items()},
-        {"order": ORDER, "components": COMPONENTS, "condition": "joint"},
-    )
+    ours = NumpyEventMDN({k: v.numpy() for k, v in mdn.state_dict().items()}, ARCHITECTURE)
     for a, b in zip(ours.mixture(context.numpy().astype(np.float64), labels.numpy()), (logits, means, log_std)):
         np.testing.assert_allclose(a, b.detach().numpy(), atol=1e-5)
     noise, trait_labels, last = torch.randn(7, 32), torch.arange(7) % 3, torch.randn(7, 3)
-    numpy_gan = NumpyEventGenerator(
-        {k: v.numpy() for k, v in gan.state_dict().items()}, {"latent": 32, "length": 16, "condition": "O"}
-    )
+    architecture = EventGANArchitecture(condition="O", classes=3, latent=32, length=16, hidden=cgan.HIDDEN)
+    numpy_gan = NumpyEventGenerator({k: v.numpy() for k, v in gan.state_dict().items()}, architecture)
     np.testing.assert_allclose(
         numpy_gan(noise.numpy(), trait_labels.numpy(), last.numpy()),
         gan(noise, trait_labels, last).detach().numpy(),
@@ -142,11 +144,11 @@ def test_the_landing_temperature_is_calibrated_to_the_data_spread():
     assert np.isnan(calibration.landing_spread([rows[0][:2]])).all()  # no piece of 3 events
     model = tiny_mdn()
     labels = np.arange(40) * 6
-    wide = calibration.landing_spread(list(model.generator.scanpaths(SCALE, labels, 60.0, np.random.default_rng(1))))
+    wide = calibration.landing_spread(list(model.scanpaths(SCALE, labels, 60.0, np.random.default_rng(1))))
     target = wide * np.array([0.9, 0.6])
-    temperature = calibration.calibrate(model.generator, SCALE, labels, target)
+    temperature = calibration.calibrate(model, SCALE, labels, target)
     assert 0.3 < temperature[1] < temperature[0] < 1.0
-    made = model.generator.scanpaths(SCALE, labels, 60.0, np.random.default_rng(1), temperature=np.array(temperature))
+    made = model.scanpaths(SCALE, labels, 60.0, np.random.default_rng(1), temperature=np.array(temperature))
     np.testing.assert_allclose(calibration.landing_spread(list(made)), target, rtol=0.1)
 
 
@@ -159,9 +161,9 @@ def test_landing_levels_are_calibrated_to_the_segments_per_trait_bin():
     labels = np.arange(60) * 4
     height = 0.35 + 0.15 * label_digits(labels, 5)[:, 0]  # the data: O low, medium, high look at 0.35, 0.5, 0.65
     segments = [np.array([[0.4, 0.5, y], [0.6, 0.5, y]]) for y in height]
-    levels = calibration.calibrate_levels(model.generator, SCALE, labels, segments + [np.zeros((0, 3))])
+    levels = calibration.calibrate_levels(model, SCALE, labels, segments + [np.zeros((0, 3))])
     assert len(levels) == 16 and all(len(row) == 2 for row in levels)
-    calibrated = NumpyEventMDN(model.generator.t, model.meta["architecture"] | {"landing_level_offset": levels})
+    calibrated = NumpyEventMDN(model.t, replace(ARCHITECTURE, landing_level_offset=levels))
     made = calibration.landing_levels(list(calibrated.scanpaths(SCALE, labels, 60.0, np.random.default_rng(3))))
     for b in range(3):  # each O bin's mean height is the data's, within what one 60 s chain per label varies
         chosen = label_digits(labels, 5)[:, 0] == b
@@ -177,36 +179,35 @@ def test_blink_coupling_is_calibrated_on_what_the_renderer_makes():
     frames[100:110, 3] = frames[200:210, 3] = 1
     frames[110:, 0] = 0.7  # the first blink carries a shift of about 12 degrees, the second none
     assert calibration.blink_shift_share([frames]) == 0.5
-    tiny = tiny_mdn()
-    model = Model(
-        "joint", tiny.generator, None, tiny.meta | {"blinks": BLINKS | {"durations_frames": [0] * 12 + [4, 8, 4]}}
-    )
+    model = tiny_mdn()
+    fit = replace(FIT, blinks=replace(BLINKS, durations_frames=[0] * 12 + [4, 8, 4]))
     labels = np.arange(6) * 40
-    assert calibration.calibrate_coupling(model, labels, 0.0) == 0.0  # no shift wanted: never moved
-    assert calibration.calibrate_coupling(model, labels, 1.0) == 1.0  # out of reach: always moved
+    assert calibration.calibrate_coupling(model, fit, labels, 0.0) == 0.0  # no shift wanted: never moved
+    assert calibration.calibrate_coupling(model, fit, labels, 1.0) == 1.0  # out of reach: always moved
 
     def share(probability: float) -> float:
-        meta = model.meta | {"motion": motion(coupling=probability)}
-        made = Model("joint", model.generator, None, meta)
-        return calibration.blink_shift_share([track(made, int(label), 3600, 7 + k) for k, label in enumerate(labels)])
+        made = replace(fit, motion=motion(coupling=probability))
+        return calibration.blink_shift_share(
+            [track(model, made, int(label), 3600, 7 + k) for k, label in enumerate(labels)]
+        )
 
     low, high = share(0.0), share(1.0)
     assert low < high  # coupling moves blinks onto large saccades
-    middle = calibration.calibrate_coupling(model, labels, (low + high) / 2)
+    middle = calibration.calibrate_coupling(model, fit, labels, (low + high) / 2)
     assert 0.0 < middle < 1.0 and low < share(middle) < high
 
 
 def test_renderer_physiological_bounds_and_determinism():
     model = tiny_mdn()
-    frames = track(model, 100, 3601, seed=4)
+    frames = track(model, FIT, 100, 3601, seed=4)
     assert frames.shape == (3601, 4) and np.isfinite(frames).all()
     assert np.all((frames[:, :2] >= 0) & (frames[:, :2] <= 1))
     assert np.abs(np.diff(frames[:, 2])).max() <= render.PUPIL_MAX_STEP_MM + 1e-12  # the light reflex's top speed
-    low, high = PUPIL["range_mm"]
+    low, high = PUPIL.range_mm
     assert np.all((frames[:, 2] >= low) & (frames[:, 2] <= high)) and np.all(np.diff(frames[:, 2]) != 0)  # never stuck
     assert set(np.unique(frames[:, 3])) == {0.0, 1.0}
-    np.testing.assert_array_equal(frames, track(model, 100, 3601, seed=4))
-    assert not np.array_equal(frames, track(model, 100, 3601, seed=5))
+    np.testing.assert_array_equal(frames, track(model, FIT, 100, 3601, seed=4))
+    assert not np.array_equal(frames, track(model, FIT, 100, 3601, seed=5))
 
 
 def test_hippus_has_the_fitted_spread_and_spectrum():
@@ -257,14 +258,15 @@ def test_pupil_level_follows_the_bins_and_parts_a_clip_offset_from_the_wander_wi
         frames[:, 2] = 2.5 + 0.5 * b + offset + slow_noise(4.0, 0.2, 3600, rng)  # wandering 0.2 mm, 4 s
         parts.append(Segment(number, (b, 0, 0, 0, 0), frames, np.zeros(0, int), np.zeros(0, int)))
     fit = fit_pupil(parts, Conditioning("O"))
-    np.testing.assert_allclose([pupil_offset(fit, b) for b in range(3)], [2.5, 3.0, 3.5], atol=0.25)
+    typed = msgspec.convert(fit, PupilFit)
+    np.testing.assert_allclose([pupil_offset(typed, b) for b in range(3)], [2.5, 3.0, 3.5], atol=0.25)
     assert 2.5 < fit["wander_tau_s"] < 6.5 and 0.15 < fit["wander_sd_mm"] < 0.25
     assert 0.28 < fit["clip_offset_sd_mm"] < 0.52
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_loops_lead_back_into_their_first_frame(seed):
-    frames = track(tiny_mdn(), 40, 601, seed=seed, loop=True)
+    frames = track(tiny_mdn(), FIT, 40, 601, seed=seed, loop=True)
     np.testing.assert_array_equal(frames[-1], frames[0])
     yaw, pitch = device_to_angles(frames[:, 0], frames[:, 1])
     steps = np.hypot(np.diff(yaw), np.diff(pitch))
@@ -300,6 +302,6 @@ def test_training_an_event_model_is_deterministic_and_samples(tmp_path, capsys, 
     assert status == 0 and (tmp_path / "t.csv").exists()
     from gan.sampling import load_model
 
-    motion = load_model(tmp_path / "a" / "joint").meta["motion"]
-    assert motion["hippus"]["std_mm"] == 0.0  # the made-up pupils are constant: no hippus to learn
-    assert -1 < motion["drift_yaw"]["phi"] < 1
+    motion = load_model(tmp_path / "a" / "joint").checkpoint.motion
+    assert motion.hippus.std_mm == 0.0  # the made-up pupils are constant: no hippus to learn
+    assert -1 < motion.drift_yaw.phi < 1

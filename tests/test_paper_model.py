@@ -1,13 +1,14 @@
 """The learning side on small data it makes itself: windows, the numpy generator, checkpoints,
 training with resume, and seamless generation."""
 
+import msgspec
 import numpy as np
 import pytest
 
 from gan.common.checkpoint import load_checkpoint, save_checkpoint
 from gan.data.labels import JOINT, Conditioning
 from gan.data.windows import labels_for, load_recordings, make_windows
-from gan.paper.generate import MARGIN, OVERLAP, SETTLE, NumpyGenerator, generate_channels
+from gan.paper.generate import MARGIN, OVERLAP, SETTLE, NumpyGenerator, PaperArchitecture, generate_channels
 from gan.paper.normaliser import Normaliser
 from gazeexport.core.errors import InputError
 from helpers.tracks import make_hoppe
@@ -61,9 +62,15 @@ def test_numpy_generator_equals_torch(condition, classes):
     with torch.no_grad():
         expected = generator(noise, labels).numpy()
     tensors = {k: v.numpy() for k, v in generator.state_dict().items()}
-    ours = NumpyGenerator(tensors, {"length": 300, "latent": models.LATENT, "condition": condition})(
-        noise.numpy(), labels.numpy()
+    architecture = PaperArchitecture(
+        condition=condition,
+        classes=classes,
+        latent=models.LATENT,
+        length=300,
+        embedding=models.EMBEDDING,
+        kernel=models.KERNEL,
     )
+    ours = NumpyGenerator(tensors, architecture)(noise.numpy(), labels.numpy())
     assert np.abs(ours - expected).max() < 1e-5
 
 
@@ -182,7 +189,7 @@ def test_blink_model_follows_the_data(hoppe):
     recordings, _ = load_recordings(hoppe)
     windows, bins, _ = make_windows(recordings)
     for conditioning, label in ((Conditioning("N"), 0), (JOINT, labels_for(bins, JOINT)[0])):
-        model = blinks.fit(recordings, windows, bins, conditioning)
+        model = msgspec.convert(blinks.fit(recordings, windows, bins, conditioning), blinks.BlinkFit)
         rng = np.random.default_rng(0)
         flags = np.stack([blinks.sample(model, int(label), 300, rng) for _ in range(2000)])
         real = blinks_per_minute(windows[labels_for(bins, conditioning) == label, :, 3])

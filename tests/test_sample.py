@@ -24,8 +24,8 @@ def run(capsys, *args):
 def test_shipped_models_load(kind, folder):
     for name in ("joint", "O", "C", "E", "A", "N"):
         model = load_model(folder / name)
-        assert model.name == name and model.meta["architecture"]["classes"] == (243 if name == "joint" else 3)
-        assert model.meta["architecture"]["model"] == kind
+        assert model.name == name and model.checkpoint.architecture.classes == (243 if name == "joint" else 3)
+        assert model.checkpoint.architecture.kind == kind
 
 
 def test_default_outputs_in_current_folder(tmp_path, capsys, monkeypatch):

@@ -3,6 +3,7 @@ the trained codes, and the pupil does not pulse."""
 
 from __future__ import annotations
 
+import msgspec
 import numpy as np
 import pytest
 
@@ -12,6 +13,7 @@ from gan.data.animation_view import animation_view
 from gan.data.labels import JOINT, JOINT_CLASSES, class_bins, joint_class
 from gan.data.windows import WELL_TRACKED, Recording, load_recordings, make_windows
 from gan.events import render, scanpath
+from gan.events.fits import PupilFit
 from gan.events.sampling import pupil_offset
 from gan.sampling import load_named, sample, unseen_note
 from gazeexport.core.rates import RATE_HZ
@@ -66,11 +68,12 @@ def test_blink_durations_come_from_blinks_clear_of_losses(tmp_path):
 
 
 def test_a_joint_blink_rate_is_held_to_the_trained_codes_range():
-    model = {"interval_shape": 1.0, "durations_frames": [0, 1], "log_rate": [np.log(30.0)] + [0.0] * 15}
-    model["log_rate"][1 + 3 * 4 + 2] = np.log(4.0)  # N high quadruples the rate
+    log_rate = [np.log(30.0)] + [0.0] * 15
+    log_rate[1 + 3 * 4 + 2] = np.log(4.0)  # N high quadruples the rate
+    model = blinks.BlinkFit(interval_shape=1.0, durations_frames=[0, 1], log_rate=log_rate)
     high_n = joint_class((1, 1, 1, 1, 2))
     assert blinks.rate(model, high_n) == pytest.approx(120.0)  # no bound recorded: the additive rate
-    model["rate_range_per_min"] = [10.0, 60.0]
+    model = msgspec.structs.replace(model, rate_range_per_min=[10.0, 60.0])
     assert blinks.rate(model, high_n) == pytest.approx(60.0)
     assert blinks.rate(model, joint_class((1, 1, 1, 1, 1))) == pytest.approx(30.0)
 
@@ -86,13 +89,14 @@ def test_the_fit_records_the_trained_codes_rate_range():
     fitted = blinks.fit([recording], windows, bins, JOINT)
     low, high = fitted["rate_range_per_min"]
     assert low == pytest.approx(12.0, rel=0.02) and high == pytest.approx(36.0, rel=0.02)
-    assert blinks.rate(fitted, joint_class((2, 2, 2, 2, 0))) <= high  # an unseen mix stays within
+    assert blinks.rate(msgspec.convert(fitted, blinks.BlinkFit), joint_class((2, 2, 2, 2, 0))) <= high  # unseen: within
 
 
 def test_a_pupil_level_is_held_to_the_trained_codes_range():
-    pupil = {"traits": 5, "offset_mm": [3.0] + [0.0] * 15, "code_level_range_mm": [2.8, 3.4]}
-    pupil["offset_mm"][1 + 0 * 3 + 2] = 0.5  # O high: +0.5 mm
-    pupil["offset_mm"][1 + 2 * 3 + 2] = 0.5  # E high: +0.5 mm
+    offset = [3.0] + [0.0] * 15
+    offset[1 + 0 * 3 + 2] = 0.5  # O high: +0.5 mm
+    offset[1 + 2 * 3 + 2] = 0.5  # E high: +0.5 mm
+    pupil = PupilFit(offset, 5, [2.0, 4.0], wander_sd_mm=0.1, wander_tau_s=8.0, code_level_range_mm=[2.8, 3.4])
     assert pupil_offset(pupil, joint_class((2, 1, 2, 1, 1))) == pytest.approx(3.4)
     assert pupil_offset(pupil, joint_class((2, 1, 1, 1, 1))) == pytest.approx(3.4)
     assert pupil_offset(pupil, joint_class((1, 1, 1, 1, 1))) == pytest.approx(3.0)
@@ -100,13 +104,14 @@ def test_a_pupil_level_is_held_to_the_trained_codes_range():
 
 def test_the_shipped_default_keeps_every_code_inside_its_data():
     model = load_named(None, JOINT, "HMLHL")
-    low, high = model.meta["blinks"]["rate_range_per_min"]
-    trained = [blinks.rate(model.meta["blinks"], label) for label in model.class_windows]
+    fit = model.checkpoint
+    low, high = fit.blinks.rate_range_per_min
+    trained = [blinks.rate(fit.blinks, label) for label in model.class_windows]
     assert min(trained) == pytest.approx(low, abs=1e-3) and max(trained) == pytest.approx(high, abs=1e-3)
-    rates = [blinks.rate(model.meta["blinks"], label) for label in range(JOINT_CLASSES)]
+    rates = [blinks.rate(fit.blinks, label) for label in range(JOINT_CLASSES)]
     assert low - 1e-9 <= min(rates) and max(rates) <= high + 1e-9
-    levels = [pupil_offset(model.meta["pupil"], label) for label in range(JOINT_CLASSES)]
-    level_low, level_high = model.meta["pupil"]["code_level_range_mm"]
+    levels = [pupil_offset(fit.pupil, label) for label in range(JOINT_CLASSES)]
+    level_low, level_high = fit.pupil.code_level_range_mm
     assert level_low - 1e-9 <= min(levels) and max(levels) <= level_high + 1e-9
     unseen = next(label for label in range(JOINT_CLASSES) if label not in model.class_windows)
     note = unseen_note(model, unseen, "".join("LMH"[b] for b in class_bins(unseen)))
@@ -176,5 +181,5 @@ def test_an_earlier_versions_pupil_fit_still_loads(tmp_path):
         shutil.copy(SHIPPED / "joint.safetensors", tmp_path / name / "joint.safetensors")
         (tmp_path / name / "joint.json").write_text(json.dumps(meta | {"pupil": fit}))
     old, new = (load_model(tmp_path / name / "joint") for name in ("earlier", "converted"))
-    assert old.meta["pupil"] == new.meta["pupil"]
+    assert old.checkpoint.pupil == new.checkpoint.pupil
     np.testing.assert_array_equal(sample(old, 100, 5.0, 3).pupil_mm, sample(new, 100, 5.0, 3).pupil_mm)

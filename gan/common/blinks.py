@@ -17,18 +17,24 @@ drawn from a model whose per-bin rates follow the data by construction:
 - durations: drawn from the recordings' well-tracked blinks (frames at 60 Hz): those with no tracker
   loss within ``CLEAR_OF_LOSS_S``, since the tracker's "Blink" next to a loss is partly loss, up to
   their 99th percentile (no drawn blink is longer than the longest 1 % of real ones).
-Parameters live in the checkpoint metadata ("blinks").
+``fit`` gives the parameters as the checkpoint metadata stores them ("blinks"); ``rate`` and ``sample`` read
+them typed, as ``BlinkFit``.
 """
 
 from __future__ import annotations
 
+import math
+from typing import Annotated
+
 import numpy as np
+from msgspec import Meta, Struct
 
 from gazeexport.core.rates import RATE_HZ
 from gazeexport.core.runs import runs
 
 from ..data.labels import TRAITS, Conditioning, class_bins
 from ..data.stats import blinks_per_minute
+from .schema import Count, real, reals
 
 RIDGE = 1e-2
 BURN_IN_S = 60.0
@@ -38,6 +44,33 @@ MAX_RATE_PER_MIN = 200.0  # blinks per minute a checkpoint may give (people blin
 CLEAR_OF_LOSS_S = 1.0
 LONGEST_QUANTILE = 0.99
 MAX_BLINK_FRAMES = 600  # the longest blink of a checkpoint's duration histogram: 10 s at 60 Hz
+DESIGN_COLUMNS = 1 + 3 * len(TRAITS)  # an intercept and one term per trait and bin
+_BinRates = Annotated[list[real(ge=0.0, le=MAX_RATE_PER_MIN) | None], Meta(min_length=3, max_length=3)]
+
+
+class BlinkFit(Struct, frozen=True):
+    """The renewal model's parameters: joint models give ``log_rate`` (with ``rate_range_per_min``, absent
+    from checkpoints fitted before the bound: no bound), trait models ``rate_per_bin`` (None: a bin the
+    windows lack, which takes the other bins' mean)."""
+
+    interval_shape: real(ge=SHAPE_RANGE[0], le=SHAPE_RANGE[1])  # gamma shape; 1 / shape sizes the draw
+    durations_frames: Annotated[list[Count], Meta(min_length=1, max_length=MAX_BLINK_FRAMES + 1)]  # histogram
+    log_rate: reals(-50.0, 50.0, DESIGN_COLUMNS, DESIGN_COLUMNS) | None = None  # log blinks per minute
+    rate_per_bin: _BinRates | None = None  # blinks per minute in each bin of the trait
+    rate_range_per_min: reals(0.0, MAX_RATE_PER_MIN, 2, 2) | None = None  # the trained codes' rates
+
+    def __post_init__(self) -> None:
+        if not any(self.durations_frames):
+            raise ValueError("durations_frames counts no blink")
+        if self.rate_range_per_min is not None and not self.rate_range_per_min[0] <= self.rate_range_per_min[1]:
+            raise ValueError(f"rate_range_per_min {self.rate_range_per_min} is not a low and a higher high")
+        if self.rate_per_bin is not None and all(rate is None for rate in self.rate_per_bin):
+            raise ValueError("rate_per_bin has no rate")
+        if self.log_rate is not None:  # the fastest class: the intercept plus each trait's largest weight
+            steps = self.log_rate[1:]
+            peak = self.log_rate[0] + sum(max(steps[3 * t : 3 * t + 3]) for t in range(len(TRAITS)))
+            if peak > math.log(MAX_RATE_PER_MIN):
+                raise ValueError(f"log_rate gives {math.exp(peak):.3g} blinks per minute; at most {MAX_RATE_PER_MIN:g}")
 
 
 def _design(bins: np.ndarray) -> np.ndarray:
@@ -49,7 +82,8 @@ def _design(bins: np.ndarray) -> np.ndarray:
 
 
 def fit(recordings, windows: np.ndarray, bins: np.ndarray, conditioning: Conditioning) -> dict:
-    """Blink model parameters from the recordings (intervals, durations) and training windows (rates)."""
+    """Blink model parameters from the recordings (intervals, durations) and training windows (rates), as the
+    checkpoint metadata stores them (JSON-ready; ``BlinkFit``'s fields)."""
     intervals, durations = [], []
     margin = int(CLEAR_OF_LOSS_S * RATE_HZ)
     for recording in recordings:
@@ -95,22 +129,22 @@ def _poisson_fit(design: np.ndarray, counts: np.ndarray, exposure: float) -> np.
     return weights
 
 
-def rate(model: dict, label: int) -> float:
+def rate(model: BlinkFit, label: int) -> float:
     """Blinks per minute for a class label (joint class or a trait bin)."""
-    if model.get("log_rate") is not None:
+    if model.log_rate is not None:
         bins = np.array([class_bins(label)])
-        value = float(np.exp(_design(bins) @ np.array(model["log_rate"]))[0])
-        bounds = model.get("rate_range_per_min")  # absent from checkpoints fitted before the bound
+        value = float(np.exp(_design(bins) @ np.array(model.log_rate))[0])
+        bounds = model.rate_range_per_min
         return float(np.clip(value, *bounds)) if bounds else value
-    value = model["rate_per_bin"][label]
-    return float(value) if value is not None else float(np.nanmean([v for v in model["rate_per_bin"] if v is not None]))
+    value = model.rate_per_bin[label]
+    return float(value) if value is not None else float(np.nanmean([v for v in model.rate_per_bin if v is not None]))
 
 
-def sample(model: dict, label: int, frames: int, rng: np.random.Generator) -> np.ndarray:
+def sample(model: BlinkFit, label: int, frames: int, rng: np.random.Generator) -> np.ndarray:
     """(frames,) 0/1 blink flags at 60 Hz, stationary from the first frame."""
     mean_interval = 60.0 / max(rate(model, label), 1e-3)
-    shape = model["interval_shape"]
-    histogram = np.array(model["durations_frames"], float)
+    shape = model.interval_shape
+    histogram = np.array(model.durations_frames, float)
     span = frames / RATE_HZ + BURN_IN_S
     count = int(span / mean_interval * 2 + 10 * (1 + 1 / shape))
     lengths = rng.choice(len(histogram), size=count, p=histogram / histogram.sum())

@@ -3,24 +3,18 @@
 Loading reads both as a user's files (regular files within the size limits, gazeexport.core.files),
 the metadata as strict JSON, the tensors with ``safetensors.numpy`` (never pickle, no torch needed),
 and checks that the metadata's tensor list (names and shapes) matches the weights file and that
-every weight is a finite number. What a generator's metadata must hold is gan.checkpoint_schema's.
-
-``Model`` is a generator checkpoint loaded for sampling (gan.sampling.load_model makes one; the event
-MDN's training makes one of itself to calibrate on its own draws); ``git_revision`` is the provenance
-training writes into the metadata.
+every weight is a finite number. What a generator's metadata must hold is gan.checkpoint_schema's
+(built from gan.common.schema's parts). ``git_revision`` is the provenance training writes into the metadata.
 """
 
 from __future__ import annotations
 
 import json
 import subprocess
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
 
 import msgspec
 import numpy as np
-from msgspec import Meta
 from safetensors import SafetensorError
 from safetensors.numpy import load, save
 
@@ -30,50 +24,11 @@ from gazeexport.core.files import read_regular, shown
 from gazeexport.core.json_text import parse_json
 from gazeexport.core.limits import MAX_ASSET_FILE_BYTES, MAX_JSON_BYTES
 
-from ..data.labels import Conditioning
+from .schema import Count
 
 FORMAT = "gazeexport-gan/1"
-EVENT_KINDS = ("event-mdn", "event-cgan")  # architecture.model of the event models (the other: durupinar-cgan-1d)
-# architecture.model -> how logs name the kind of network
-FAMILIES = {"event-mdn": "event MDN", "event-cgan": "event GAN", "durupinar-cgan-1d": "paper cGAN"}
-Count = Annotated[int, Meta(ge=0, le=2**53)]
-"""A tally that numpy turns into a float exactly."""
 TensorShapes = dict[str, list[Count]]
 """The metadata's list of tensors: name -> shape."""
-
-
-@dataclass(frozen=True)
-class Model:
-    name: str  # its conditioning's name: "joint" or a trait letter
-    # gan.paper.generate.NumpyGenerator, or gan.events.sampling's NumpyEventGenerator or NumpyEventMDN
-    generator: object
-    normaliser: object | None  # the paper model's channel scale, gan.paper.normaliser.Normaliser (None: event model)
-    meta: dict
-
-    @property
-    def conditioning(self) -> Conditioning:
-        return Conditioning.parse(self.name)
-
-    @property
-    def is_event_model(self) -> bool:
-        return self.meta["architecture"]["model"] in EVENT_KINDS
-
-    @property
-    def family(self) -> str:
-        """The kind of network, as a log line names it: "event MDN" (the default), "event GAN" or "paper cGAN"."""
-        kind = self.meta["architecture"]["model"]
-        return FAMILIES.get(kind, kind)
-
-    @property
-    def tracks_are_clean(self) -> bool:
-        """Whether the model's tracks are already what a viewer sees (the event model renders them so: no
-        tracker spikes, its fitted drift), so an export animates them as they are; the paper model's tracks
-        jitter like a tracker's and get the animation's saccade-preserving clean-up."""
-        return self.is_event_model
-
-    @property
-    def class_windows(self) -> dict[int, int]:
-        return {int(k): v for k, v in self.meta["data"]["class_windows"].items()}
 
 
 def _part(stem: Path, suffix: str) -> Path:

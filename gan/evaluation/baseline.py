@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import msgspec
 import numpy as np
 
 from ..common import blinks
@@ -41,7 +42,7 @@ class Baseline:
     pupil_levels: np.ndarray  # (W,) real windows' mean pupil, mm
     pupil_phi: float  # lag-1 autocorrelation of the pupil's deviation from its window mean
     pupil_spread: float  # standard deviation of that deviation, mm
-    blink_model: dict  # gan.common.blinks parameters, one bin
+    blink_model: blinks.BlinkFit  # one bin
     length: int
 
     def summary(self) -> dict:
@@ -85,7 +86,7 @@ def fit(recordings, windows: np.ndarray) -> Baseline:
         float(np.sum(residual[:, 1:] * residual[:, :-1])) / spread if spread > 0 else 0.0
     )  # a constant pupil: no deviation at all
     pooled = np.zeros((len(windows), 5), np.int64)  # every window in one bin of one trait: one pooled rate
-    blink_model = blinks.fit(recordings, windows, pooled, Conditioning("O"))
+    blink_model = msgspec.convert(blinks.fit(recordings, windows, pooled, Conditioning("O")), blinks.BlinkFit)
     return Baseline(
         moves,
         (f.end - f.first).astype(np.int64),

@@ -32,12 +32,11 @@ from tqdm import tqdm
 
 from gazeexport.core.errors import InputError
 
-from ..common.checkpoint import Model
 from ..data.animation_view import animation_view
 from ..data.labels import CONDITIONINGS, JOINT, TRAITS, class_bins, code, joint_class
 from ..data.saccades import RATE_HZ
 from ..data.windows import WELL_TRACKED, labels_for, load_recordings, make_windows
-from ..sampling import sample, sample_windows
+from ..sampling import Model, sample, sample_windows
 from . import baseline, figures, measures, realism_report, report, targets
 from .classifier import participant_folds, random_split
 from .measures import JOINT_SETS, SyntheticSet
@@ -184,7 +183,7 @@ def _realism_sources(
     sources = {}
     if "joint-data" in sets:
         joint = sets["joint-data"]
-        sources[f"evaluated ({models['joint'].meta['architecture']['model']})"] = (joint.windows, joint.bins)
+        sources[f"evaluated ({models['joint'].checkpoint.architecture.kind})"] = (joint.windows, joint.bins)
     for name, model in others.items():
         drawn = bins[rng.integers(len(bins), size=3 * config.windows)]
         sources[name] = (sample_windows(model, labels_for(drawn, JOINT), rng), drawn)

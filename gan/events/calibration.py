@@ -38,15 +38,14 @@ even that falls short (the shipped models: 1, reaching 64 %).
 
 from __future__ import annotations
 
-import copy
-from dataclasses import replace
-
 import numpy as np
+from msgspec.structs import replace
 
 from gazeexport.core.gaze import device_to_angles
 from gazeexport.core.runs import runs
 
-from .sampling import additive_fit, track
+from .fits import EventModelFit, EventScale
+from .sampling import NumpyEventMDN, additive_fit, track
 from .scanpath import COUPLED_SHIFT_DEG, RATE_HZ
 
 SPREAD_WINDOW_S = 5.0
@@ -73,7 +72,7 @@ def landing_spread(rows: list[np.ndarray]) -> np.ndarray:
     return np.median(spreads, axis=0) if spreads else np.full(2, np.nan)
 
 
-def calibrate(generator, scale: dict, labels: np.ndarray, target: np.ndarray) -> list[float]:
+def calibrate(generator: NumpyEventMDN, scale: EventScale, labels: np.ndarray, target: np.ndarray) -> list[float]:
     """[x, y] landing temperatures with which ``generator`` (gan.events.sampling.NumpyEventMDN) gives
     scanpaths for ``labels`` the ``target`` landing_spread, each rounded to 0.001."""
 
@@ -89,7 +88,9 @@ def landing_levels(rows: list[np.ndarray]) -> np.ndarray:
     return np.array([(events[:, 1:3] * events[:, :1]).sum(axis=0) / events[:, 0].sum() for events in rows])
 
 
-def calibrate_levels(generator, scale: dict, labels: np.ndarray, segments: list[np.ndarray]) -> list:
+def calibrate_levels(
+    generator: NumpyEventMDN, scale: EventScale, labels: np.ndarray, segments: list[np.ndarray]
+) -> list:
     """The landing level offset ((1 + 3 traits) rows of x, y terms, rounded to 1e-4) that moves the landing
     levels of ``generator``'s scanpaths for ``labels`` to those of the ``segments`` (the training segments'
     (n, 3) events, one per label; those without a fixation left out); the generator is taken without an
@@ -118,13 +119,13 @@ def blink_shift_share(tracks: list[np.ndarray]) -> float:
     return float(np.mean(np.array(shifts) > COUPLED_SHIFT_DEG)) if shifts else float("nan")
 
 
-def _rendered(model, labels: np.ndarray, motion: dict) -> list[np.ndarray]:
-    """One ``CHAIN_S`` track per label from ``model`` with its motion fit updated by ``motion`` (fixed seeds)."""
-    trial = copy.deepcopy(model.meta)
-    trial["motion"] |= motion
-    trial_model = replace(model, meta=trial)
+def _rendered(generator: NumpyEventMDN, fit: EventModelFit, labels: np.ndarray, probability: float) -> list[np.ndarray]:
+    """One ``CHAIN_S`` track per label from ``generator`` and ``fit`` with its blink-coupling probability set to
+    ``probability`` (fixed seeds)."""
+    motion = replace(fit.motion, blink_coupling=replace(fit.motion.blink_coupling, probability=probability))
+    trial = replace(fit, motion=motion)
     frames = int(CHAIN_S * RATE_HZ)
-    return [track(trial_model, int(label), frames, SEED + k) for k, label in enumerate(labels)]
+    return [track(generator, trial, int(label), frames, SEED + k) for k, label in enumerate(labels)]
 
 
 def _bisect(measure, low, high, target):
@@ -141,12 +142,11 @@ def _bisect(measure, low, high, target):
     return np.where(short, top, np.round((low + high) / 2, 3))
 
 
-def calibrate_coupling(model, labels: np.ndarray, target: float) -> float:
-    """The blink-coupling probability at which ``model`` (gan.sampling.Model of an event model) renders
+def calibrate_coupling(generator: NumpyEventMDN, fit: EventModelFit, labels: np.ndarray, target: float) -> float:
+    """The blink-coupling probability at which ``generator`` with the rest of its checkpoint, ``fit``, renders
     tracks for ``labels`` with the ``target`` blink_shift_share; 1 if even 1 gives less."""
-    coupling = model.meta["motion"]["blink_coupling"]
 
     def share(probability: float) -> float:
-        return blink_shift_share(_rendered(model, labels, {"blink_coupling": coupling | {"probability": probability}}))
+        return blink_shift_share(_rendered(generator, fit, labels, probability))
 
     return float(_bisect(share, 0.0, 1.0, target))

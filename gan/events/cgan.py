@@ -1,7 +1,7 @@
 """The event-level conditional GAN (torch): sequences of fixation events, conditioned on personality.
 
 Events (gan.events.scanpath): per fixation, duration and landing point, as the 3 channels of
-gan.events.training_data.EventScale.
+gan.events.fits.EventScale.
 
 - Generator: noise (``LATENT``), the label embedding (gan.common.embedding.LabelEmbedding: the joint model
   sums one embedding per trait, so the 243 codes compose from the bins the data shows) and the

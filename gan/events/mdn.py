@@ -1,6 +1,6 @@
 """The non-adversarial event model (torch): an autoregressive mixture density network over fixation events.
 
-Same events and channels as gan.events.cgan (gan.events.training_data.EventScale). Each event is drawn given the
+Same events and channels as gan.events.cgan (gan.events.fits.EventScale). Each event is drawn given the
 ``ORDER`` (4) before it and the personality: those events' channels and the label embedding
 (gan.common.embedding.LabelEmbedding, summed per trait for the joint model, so unseen codes compose) -> two
 dense layers of ``HIDDEN`` (LeakyReLU 0.2; dropout ``DROPOUT`` between them while training) -> a
@@ -25,16 +25,18 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import msgspec
 import numpy as np
 import torch
 from torch import nn
 from tqdm import tqdm
 
-from ..common.checkpoint import Model, save_checkpoint
+from ..common.checkpoint import save_checkpoint
 from ..common.embedding import LabelEmbedding
 from ..data.labels import Conditioning
 from ..data.windows import labels_for
 from . import calibration
+from .fits import EventMDNArchitecture, EventModelFit
 from .sampling import MIN_LOG_STD, NumpyEventMDN
 from .training_data import checkpoint_meta, training_set
 
@@ -119,6 +121,33 @@ class MDNTrainConfig:
     learning_rate: float = 1e-3
 
 
+def _calibrate(meta: dict, tensors: dict[str, np.ndarray], prepared, conditioning: Conditioning, log) -> None:
+    """Writes into ``meta`` (the checkpoint's metadata, JSON) the landing temperature, the landing level offset
+    and the blink-coupling probability (gan.events.calibration), each calibrated on the samples of the
+    network of ``tensors`` read as sampling reads a checkpoint: the metadata decoded (gan.events.fits), with
+    the calibrations before it. ``prepared``: the training data (gan.events.training_data.Prepared)."""
+    fit = msgspec.convert(meta, EventModelFit)
+    architecture = meta["architecture"]
+
+    def network() -> NumpyEventMDN:
+        return NumpyEventMDN(tensors, msgspec.convert(architecture, EventMDNArchitecture))
+
+    segment_events = [segment.events() for segment in prepared.segments]
+    target = calibration.landing_spread(segment_events)
+    segment_labels = labels_for(np.array([segment.bins for segment in prepared.segments]), conditioning)
+    temperature = calibration.calibrate(network(), fit.scale, segment_labels, target)
+    architecture["landing_temperature"] = temperature
+    log(f"landing temperature x, y {temperature}: the segments' 5 s landing spread x, y {target.round(4).tolist()}")
+    levels = calibration.calibrate_levels(network(), fit.scale, segment_labels, segment_events)
+    architecture["landing_level_offset"] = levels
+    largest = np.abs(np.array(levels)[1:]).max(axis=0)
+    log(f"landing level offset: intercept x, y {levels[0]}, largest trait-bin term {largest.round(4).tolist()}")
+    coupling = meta["motion"]["blink_coupling"]
+    chosen = segment_labels[np.linspace(0, len(segment_labels) - 1, calibration.COUPLING_TRACKS).astype(int)]
+    coupling["probability"] = calibration.calibrate_coupling(network(), fit, chosen, coupling["shift_fraction"])
+    log(f"blink coupling {coupling['probability']}: {coupling['shift_fraction']:.0%} of blinks shift the gaze")
+
+
 def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = True, log=print) -> Path:
     """Train one event MDN; writes out/CONDITION.safetensors + .json and returns the stem."""
     conditioning = Conditioning.parse(config.condition)
@@ -158,25 +187,8 @@ def train_mdn(data: Path, config: MDNTrainConfig, out: Path, progress: bool = Tr
         "channels": ["log_duration", "x", "y"],
     }
     tensors = {k: v.detach().numpy() for k, v in model.state_dict().items()}
-    target = calibration.landing_spread([segment.events() for segment in prepared.segments])
-    segment_labels = labels_for(np.array([segment.bins for segment in prepared.segments]), conditioning)
-    numpy_model = NumpyEventMDN(tensors, architecture)
-    temperature = calibration.calibrate(numpy_model, scale.to_json(), segment_labels, target)
-    architecture["landing_temperature"] = temperature
-    log(f"landing temperature x, y {temperature}: the segments' 5 s landing spread x, y {target.round(4).tolist()}")
-    segment_events = [segment.events() for segment in prepared.segments]
-    levels = calibration.calibrate_levels(
-        NumpyEventMDN(tensors, architecture), scale.to_json(), segment_labels, segment_events
-    )
-    architecture["landing_level_offset"] = levels
-    largest = np.abs(np.array(levels)[1:]).max(axis=0)
-    log(f"landing level offset: intercept x, y {levels[0]}, largest trait-bin term {largest.round(4).tolist()}")
     meta = checkpoint_meta(prepared, architecture, scale, conditioning, asdict(config))
-    coupling = meta["motion"]["blink_coupling"]
-    sampled = Model(config.condition, NumpyEventMDN(tensors, meta["architecture"]), None, meta)
-    chosen = segment_labels[np.linspace(0, len(segment_labels) - 1, calibration.COUPLING_TRACKS).astype(int)]
-    coupling["probability"] = calibration.calibrate_coupling(sampled, chosen, coupling["shift_fraction"])
-    log(f"blink coupling {coupling['probability']}: {coupling['shift_fraction']:.0%} of blinks shift the gaze")
+    _calibrate(meta, tensors, prepared, conditioning, log)
     meta["training_nll"] = round(full, 5)
     if best.weights is not None:
         held = len(np.unique(prepared.owners[held_rows]))

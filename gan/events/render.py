@@ -1,6 +1,7 @@
 """The physiological renderer: fixation events -> a 60 Hz track (x, y, pupil mm, blink flags).
 
-Deterministic for a seed (all randomness from the ``rng`` passed in). Per event i (gan.events.scanpath):
+Deterministic for a seed (all randomness from the ``rng`` passed in); the checkpoint's fits come typed
+(gan.events.fits.MotionFit, PupilFit). Per event i (gan.events.scanpath):
 fixation i starts at s_i and holds for its duration d_i, then a saccade carries the gaze to the
 next landing point; s_{i+1} = s_i + d_i + D_i.
 
@@ -54,6 +55,7 @@ from ..common.blinks import REFRACTORY_S
 from ..data.animation_view import running_mean
 from ..data.saccades import SACCADE_DEG_S, step_speed
 from . import noise
+from .fits import MotionFit, PupilFit
 from .scanpath import COUPLED_SHIFT_DEG, PUPIL_LEVEL_S, RATE_HZ, toward_next_share
 
 MS_SLOPE_S_PER_DEG = 0.0025
@@ -119,30 +121,29 @@ def _loop_return(yaw, pitch, m: int, share: float) -> float:
     return float(_saccade_durations(amplitude * (1.0 - share)))
 
 
-def _drift(motion: dict, count: int, rng: np.random.Generator) -> np.ndarray:
+def _drift(motion: MotionFit, count: int, rng: np.random.Generator) -> np.ndarray:
     """(count, 2) in-fixation gaze velocity (deg/frame, yaw and pitch)."""
-    spread = motion["drift_activity_log_sd"]
+    spread = motion.drift_activity_log_sd
     # mean 1, so the pooled residuals keep their scale on average
     gain = np.exp(noise.slow_noise(ACTIVITY_S, spread, count, rng) - spread * spread / 2)
     columns = []
-    for axis in ("yaw", "pitch"):
-        fit = motion[f"drift_{axis}"]
-        table = np.array(fit["residual_quantiles"])
+    for fit in (motion.drift_yaw, motion.drift_pitch):
+        table = np.array(fit.residual_quantiles)
         innovations = np.interp(rng.random(count), np.linspace(0.0, 1.0, len(table)), table)
-        columns.append(noise.ar1_filter(fit["phi"], innovations * gain))
+        columns.append(noise.ar1_filter(fit.phi, innovations * gain))
     return np.stack(columns, axis=1)
 
 
-def _toward_next_shares(motion: dict, durations_s: np.ndarray) -> np.ndarray:
+def _toward_next_shares(motion: MotionFit, durations_s: np.ndarray) -> np.ndarray:
     """(n,) share of the jump to the next landing point each fixation drifts (0 without a fit)."""
-    fit = motion.get("toward_next")
+    fit = motion.toward_next
     if fit is None:
         return np.zeros(len(durations_s))
-    return toward_next_share(fit["gain"], fit["time_constant_s"], durations_s)
+    return toward_next_share(fit.gain, fit.time_constant_s, durations_s)
 
 
 def render_gaze(
-    events: np.ndarray, motion: dict, frames: int, rng: np.random.Generator, loop: bool = False
+    events: np.ndarray, motion: MotionFit, frames: int, rng: np.random.Generator, loop: bool = False
 ) -> np.ndarray:
     """(frames, 2) yaw, pitch (deg) of the gaze along (n, 3) events (duration s, x, y)."""
     yaw, pitch = device_to_angles(events[:, 1], events[:, 2])
@@ -179,15 +180,17 @@ def render_gaze(
     return gaze[-offset:]
 
 
-def render_pupil(pupil: dict, motion: dict, frames: int, rng: np.random.Generator, loop: bool = False) -> np.ndarray:
-    """(frames,) pupil diameter (mm): slow level plus hippus, rate-limited (module docstring).
-    ``pupil``: gan.events.training_data.fit_pupil's fit with the label's ``level_mm``."""
+def render_pupil(
+    pupil: PupilFit, level_mm: float, motion: MotionFit, frames: int, rng: np.random.Generator, loop: bool = False
+) -> np.ndarray:
+    """(frames,) pupil diameter (mm): slow level plus hippus, rate-limited (module docstring); ``level_mm``:
+    the label's mean level under ``pupil`` (gan.events.sampling.pupil_offset)."""
     pad = LEVEL_MEAN_FRAMES  # the level is a 1 s mean of the pupil: smooth the AR(1) alike, away from the ends
-    slow = noise.slow_noise(pupil["wander_tau_s"], pupil["wander_sd_mm"], frames + 2 * pad, rng)
-    slow = running_mean(slow, LEVEL_MEAN_FRAMES)[pad : pad + frames] + rng.normal(0.0, pupil["clip_offset_sd_mm"])
-    fit = motion["hippus"]
-    hippus = noise.hippus(np.array(fit["amplitude"]), fit["std_mm"], fit["log_scale_sd"], frames, rng)
-    diameter = reflect(pupil["level_mm"] + slow + hippus, *pupil["range_mm"])
+    slow = noise.slow_noise(pupil.wander_tau_s, pupil.wander_sd_mm, frames + 2 * pad, rng)
+    slow = running_mean(slow, LEVEL_MEAN_FRAMES)[pad : pad + frames] + rng.normal(0.0, pupil.clip_offset_sd_mm)
+    fit = motion.hippus
+    hippus = noise.hippus(np.array(fit.amplitude), fit.std_mm, fit.log_scale_sd, frames, rng)
+    diameter = reflect(level_mm + slow + hippus, *pupil.range_mm)
     if loop:
         blend = np.clip((np.arange(frames) - (frames - 1 - LOOP_BLEND_S * RATE_HZ)) / (LOOP_BLEND_S * RATE_HZ), 0, 1)
         diameter = diameter + (diameter[0] - diameter[-1]) * blend * blend * (3 - 2 * blend)
@@ -195,7 +198,7 @@ def render_pupil(pupil: dict, motion: dict, frames: int, rng: np.random.Generato
     if loop:  # the last frame is the first; a backward pass keeps every step within the bound
         diameter[-1] = diameter[0]
         diameter = _rate_limit(diameter[::-1], PUPIL_MAX_STEP_MM)[::-1]
-    return np.clip(diameter, *pupil["range_mm"])
+    return np.clip(diameter, *pupil.range_mm)
 
 
 def couple_blinks(
@@ -252,14 +255,21 @@ def drop_edge_blinks(flags: np.ndarray) -> np.ndarray:
 
 
 def render(
-    events: np.ndarray, motion: dict, pupil: dict, flags: np.ndarray, rng: np.random.Generator, loop: bool = False
+    events: np.ndarray,
+    motion: MotionFit,
+    pupil: PupilFit,
+    level_mm: float,
+    flags: np.ndarray,
+    rng: np.random.Generator,
+    loop: bool = False,
 ) -> np.ndarray:
-    """(frames, 4) x, y (device space), pupil (mm), blink (0/1) for fixation events, the label's pupil
-    fit and renewal-model blink flags (frames = len(flags)); ``loop``: the last frame equals the first."""
+    """(frames, 4) x, y (device space), pupil (mm), blink (0/1) for fixation events (n, 3: duration s, x, y)
+    under the checkpoint's motion and pupil fits, the label's mean pupil level ``level_mm`` and renewal-model
+    blink flags (frames = len(flags)); ``loop``: the last frame equals the first."""
     frames = len(flags)
     gaze = render_gaze(events, motion, frames, rng, loop)
-    diameter = render_pupil(pupil, motion, frames, rng, loop)
-    blink = couple_blinks(flags, gaze[:, 0], gaze[:, 1], motion["blink_coupling"]["probability"], rng)
+    diameter = render_pupil(pupil, level_mm, motion, frames, rng, loop)
+    blink = couple_blinks(flags, gaze[:, 0], gaze[:, 1], motion.blink_coupling.probability, rng)
     blink = shorten_blinks(blink, int(round(covered_after_s() * RATE_HZ)))
     x, y = angles_to_device(gaze[:, 0], gaze[:, 1])
     out = np.stack([reflect(x), reflect(y), diameter, blink.astype(np.float64)], axis=1)

@@ -11,7 +11,9 @@ torch's), and each makes scanpaths of any length that start from the average eve
   drawn again from the whole mixture, up to ``REDRAWS`` times: the mixture truncated to the view.
 Events are decoded with the checkpoint's scale: durations kept within [1 frame,
 ``MAX_FIXATION_S``], landing points within the view. gan.events.render turns them into frames, with the
-checkpoint's pupil level for the label (``pupil_offset``) and blinks from its blink model.
+checkpoint's pupil level for the label (``pupil_offset``) and blinks from its blink model. Everything of the
+checkpoint's metadata is read typed (gan.events.fits): the architectures, the scale and ``track``'s and
+``windows``' ``EventModelFit``.
 """
 
 from __future__ import annotations
@@ -20,8 +22,8 @@ import numpy as np
 
 from ..common import blinks
 from ..common.embedding_numpy import embed_labels, label_digits
-from ..data.labels import Conditioning
 from . import render
+from .fits import EventGANArchitecture, EventMDNArchitecture, EventModelFit, EventScale, PupilFit
 from .scanpath import RATE_HZ
 
 MIN_LOG_STD = -4.0  # the smallest log standard deviation of a mixture component (gan.events.mdn uses it too)
@@ -54,32 +56,32 @@ def additive_fit(labels: np.ndarray, values: np.ndarray, traits: int) -> np.ndar
     return np.linalg.solve(gram, design.T @ np.asarray(values, np.float64))
 
 
-def pupil_offset(pupil: dict, label: int) -> float:
+def pupil_offset(pupil: PupilFit, label: int) -> float:
     """The label's mean slow pupil level (mm) under the checkpoint's additive fit (gan.events.training_data.fit_pupil),
     held to the trained codes' levels where the checkpoint records them."""
-    level = float(bin_design(np.array([label]), pupil["traits"])[0] @ np.array(pupil["offset_mm"]))
-    bounds = pupil.get("code_level_range_mm")
+    level = float(bin_design(np.array([label]), pupil.traits)[0] @ np.array(pupil.offset_mm))
+    bounds = pupil.code_level_range_mm
     return float(np.clip(level, *bounds)) if bounds else level
 
 
-def decode(channels: np.ndarray, scale: dict) -> np.ndarray:
+def decode(channels: np.ndarray, scale: EventScale) -> np.ndarray:
     """(..., 3) model channels -> raw events: duration (s), x, y (device space)."""
     out = np.empty(channels.shape, np.float64)
-    duration = np.exp(channels[..., 0] * scale["log_duration_std"] + scale["log_duration_mean"])
+    duration = np.exp(channels[..., 0] * scale.log_duration_std + scale.log_duration_mean)
     out[..., 0] = np.clip(duration, 1.0 / RATE_HZ, MAX_FIXATION_S)
     out[..., 1:3] = np.clip((channels[..., 1:3] + 1.0) / 2.0, 0.0, 1.0)
     return out
 
 
-def clamp(channels: np.ndarray, scale: dict) -> np.ndarray:
+def clamp(channels: np.ndarray, scale: EventScale) -> np.ndarray:
     """Channels held to what ``decode`` can express (durations in range, landings in the view), so
     an extreme draw fed back as context cannot push the chain out of the data's range."""
-    low_duration = (np.log(1.0 / RATE_HZ) - scale["log_duration_mean"]) / scale["log_duration_std"]
-    high_duration = (np.log(MAX_FIXATION_S) - scale["log_duration_mean"]) / scale["log_duration_std"]
+    low_duration = (np.log(1.0 / RATE_HZ) - scale.log_duration_mean) / scale.log_duration_std
+    high_duration = (np.log(MAX_FIXATION_S) - scale.log_duration_mean) / scale.log_duration_std
     return np.clip(channels, [low_duration, -1.0, -1.0], [high_duration, 1.0, 1.0])
 
 
-def _chain(step, rows: int, scale: dict, seconds: float) -> np.ndarray:
+def _chain(step, rows: int, scale: EventScale, seconds: float) -> np.ndarray:
     """(rows, k, 3) raw events from ``step()``, which makes (rows, n, 3) channels at a time: after
     ``BURN_IN`` x 16 events, until every row lasts ``seconds`` plus the longest fixation."""
     burnt = 0
@@ -95,10 +97,10 @@ def _chain(step, rows: int, scale: dict, seconds: float) -> np.ndarray:
 class NumpyEventGenerator:
     """The event GAN's generator: __call__(noise (B, latent), labels (B,), context (B, 3)) -> (B, length, 3)."""
 
-    def __init__(self, tensors: dict[str, np.ndarray], architecture: dict):
+    def __init__(self, tensors: dict[str, np.ndarray], architecture: EventGANArchitecture):
         self.t = {k: v.astype(np.float64) for k, v in tensors.items()}
-        self.latent, self.length = architecture["latent"], architecture["length"]
-        self.traits = Conditioning.parse(architecture["condition"]).traits
+        self.latent, self.length = architecture.latent, architecture.length
+        self.traits = architecture.conditioning.traits
 
     def __call__(self, noise: np.ndarray, labels: np.ndarray, context: np.ndarray) -> np.ndarray:
         h = np.concatenate([noise, embed_labels(self.t, self.traits, labels), context], axis=1)
@@ -109,7 +111,7 @@ class NumpyEventGenerator:
         """One forward pass on zeros for ``labels`` (its output): raises when the tensors misfit the architecture."""
         return self(np.zeros((len(labels), self.latent)), labels, np.zeros((len(labels), 3)))
 
-    def scanpaths(self, scale: dict, labels: np.ndarray, seconds: float, rng: np.random.Generator) -> np.ndarray:
+    def scanpaths(self, scale: EventScale, labels: np.ndarray, seconds: float, rng: np.random.Generator) -> np.ndarray:
         """(B, n, 3) raw fixation events per label, lasting at least ``seconds`` in each row."""
         context = np.zeros((len(labels), 3))
 
@@ -125,12 +127,12 @@ class NumpyEventGenerator:
 class NumpyEventMDN:
     """The event MDN: mixture(context (B, order, 3), labels (B,)) -> logits (B, K), means and log stds (B, K, 3)."""
 
-    def __init__(self, tensors: dict[str, np.ndarray], architecture: dict):
+    def __init__(self, tensors: dict[str, np.ndarray], architecture: EventMDNArchitecture):
         self.t = {k: v.astype(np.float64) for k, v in tensors.items()}
-        self.order, self.components = architecture["order"], architecture["components"]
-        self.traits = Conditioning.parse(architecture["condition"]).traits
-        self.landing_temperature = np.array(architecture.get("landing_temperature") or [1.0, 1.0])
-        levels = architecture.get("landing_level_offset")  # (1 + 3 traits) x, y terms; absent: no offset
+        self.order, self.components = architecture.order, architecture.components
+        self.traits = architecture.conditioning.traits
+        self.landing_temperature = np.array(architecture.landing_temperature or [1.0, 1.0])
+        levels = architecture.landing_level_offset  # (1 + 3 traits) x, y terms; absent: no offset
         self.landing_level_offset = np.array(levels, np.float64) if levels else None
 
     def check(self, labels: np.ndarray) -> tuple:
@@ -151,7 +153,7 @@ class NumpyEventMDN:
 
     def scanpaths(
         self,
-        scale: dict,
+        scale: EventScale,
         labels: np.ndarray,
         seconds: float,
         rng: np.random.Generator,
@@ -197,30 +199,34 @@ class NumpyEventMDN:
         return events
 
 
+EventNetwork = NumpyEventGenerator | NumpyEventMDN
+"""Either event network: what ``track`` and ``windows`` draw scanpaths from."""
+
+
 def _mlp(t: dict, h: np.ndarray) -> np.ndarray:
     """hidden1 -> LeakyReLU -> hidden2 -> LeakyReLU -> out, as both event models have."""
     dense = lambda name, v: v @ t[f"{name}.weight"].T + t[f"{name}.bias"]  # noqa: E731
     return dense("out", _leaky(dense("hidden2", _leaky(dense("hidden1", h)))))
 
 
-def _pupil(model, label: int) -> dict:
-    """The checkpoint's pupil fit with the label's level (``level_mm``), as gan.events.render takes it."""
-    return model.meta["pupil"] | {"level_mm": pupil_offset(model.meta["pupil"], label)}
-
-
-def track(model, label: int, frames: int, seed: int, loop: bool = False) -> np.ndarray:
-    """(frames, 4) x, y, pupil_mm, blink of one clip for one class label, deterministic per seed."""
+def track(
+    generator: EventNetwork, fit: EventModelFit, label: int, frames: int, seed: int, loop: bool = False
+) -> np.ndarray:
+    """(frames, 4) x, y, pupil_mm, blink of one clip for one class label from ``generator`` and the rest of its
+    checkpoint, ``fit``; deterministic per seed."""
     rng = np.random.default_rng([seed, 2])
-    events = model.generator.scanpaths(model.meta["scale"], np.array([label]), frames / RATE_HZ, rng)[0]
-    flags = blinks.sample(model.meta["blinks"], label, frames, np.random.default_rng([seed, 1]))
-    return render.render(events, model.meta["motion"], _pupil(model, label), flags, rng, loop)
+    events = generator.scanpaths(fit.scale, np.array([label]), frames / RATE_HZ, rng)[0]
+    flags = blinks.sample(fit.blinks, label, frames, np.random.default_rng([seed, 1]))
+    return render.render(events, fit.motion, fit.pupil, pupil_offset(fit.pupil, label), flags, rng, loop)
 
 
-def windows(model, labels: np.ndarray, frames: int, rng: np.random.Generator) -> np.ndarray:
+def windows(
+    generator: EventNetwork, fit: EventModelFit, labels: np.ndarray, frames: int, rng: np.random.Generator
+) -> np.ndarray:
     """(W, frames, 4) raw windows for class labels (what the evaluation compares)."""
-    events = model.generator.scanpaths(model.meta["scale"], np.asarray(labels), frames / RATE_HZ, rng)
+    events = generator.scanpaths(fit.scale, np.asarray(labels), frames / RATE_HZ, rng)
     out = np.empty((len(labels), frames, 4))
     for row, (label, scanpath) in enumerate(zip(labels, events)):
-        flags = blinks.sample(model.meta["blinks"], int(label), frames, rng)
-        out[row] = render.render(scanpath, model.meta["motion"], _pupil(model, int(label)), flags, rng)
+        flags = blinks.sample(fit.blinks, int(label), frames, rng)
+        out[row] = render.render(scanpath, fit.motion, fit.pupil, pupil_offset(fit.pupil, int(label)), flags, rng)
     return out

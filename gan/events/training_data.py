@@ -2,9 +2,9 @@
 
 ``prepare`` reads the data set once: the cleaned recordings (gan.data.windows), their segments and
 fixation events (gan.events.scanpath), runs of consecutive events for training, and the blink-aware
-windows the blink model and per-bin statistics are fitted on. ``EventScale`` maps raw events
-(duration s, x, y device space) to model channels: log duration standardised, x and
-y as 2v - 1. ``fit_pupil`` fits the slow pupil level (gan.events.scanpath.Segment.slow_pupil, every
+windows the blink model and per-bin statistics are fitted on; ``training_set`` fits the event scale
+(gan.events.fits.EventScale: log duration standardised, x and y as 2v - 1) and encodes the events.
+``fit_pupil`` fits the slow pupil level (gan.events.scanpath.Segment.slow_pupil, every
 ``PUPIL_STEP`` frames) as the label's mean (a least-squares intercept plus one term per trait and
 bin, gan.events.sampling.additive_fit: the same additive form as the label embedding, so every code has a level)
 plus a deviation in two parts. Within a segment, the deviation wanders as a stationary AR(1)
@@ -38,6 +38,7 @@ from ..data.labels import LABEL_SCHEME, Conditioning
 from ..data.stats import per_bin_stats
 from ..data.windows import DataSummary, Recording, class_windows, labels_for, load_recordings, make_windows
 from . import scanpath
+from .fits import EventScale
 from .sampling import additive_fit, bin_design
 
 PUPIL_STEP = 30
@@ -46,33 +47,8 @@ WANDER_TAU_GRID_S = np.geomspace(0.5, 300.0, 400)
 GAUSSIAN_MAD = 0.6745  # median |x| of a standard Gaussian
 
 
-@dataclass(frozen=True)
-class EventScale:
-    """Raw events <-> model channels (module docstring)."""
-
-    log_duration_mean: float
-    log_duration_std: float
-
-    @classmethod
-    def fit(cls, events: np.ndarray) -> EventScale:
-        log_duration = np.log(events[..., 0])
-        return cls(float(log_duration.mean()), float(max(log_duration.std(), 1e-3)))
-
-    def encode(self, events: np.ndarray) -> np.ndarray:
-        out = np.empty(events.shape, np.float32)
-        out[..., 0] = (np.log(events[..., 0]) - self.log_duration_mean) / self.log_duration_std
-        out[..., 1:3] = 2 * events[..., 1:3] - 1
-        return out
-
-    def to_json(self) -> dict:
-        return {
-            "log_duration_mean": round(self.log_duration_mean, 6),
-            "log_duration_std": round(self.log_duration_std, 6),
-        }
-
-
 def fit_pupil(parts: list[scanpath.Segment], conditioning: Conditioning) -> dict:
-    """The slow pupil level per personality (module docstring), JSON-ready."""
+    """The slow pupil level per personality (module docstring), JSON-ready (gan.events.fits.PupilFit's fields)."""
     traits = conditioning.traits
     levels = [segment.slow_pupil()[::PUPIL_STEP] for segment in parts]
     label = np.concatenate(
@@ -168,7 +144,8 @@ def training_set(data: Path, conditioning: Conditioning, steps: int, length: int
 def checkpoint_meta(
     prepared: Prepared, architecture: dict, scale: EventScale, conditioning: Conditioning, config: dict
 ) -> dict:
-    """The metadata an event checkpoint carries: what sampling needs and where it came from."""
+    """The metadata an event checkpoint carries (JSON-ready): what sampling needs (gan.events.fits decodes it) and
+    where it came from."""
     summary = prepared.summary
     return {
         "architecture": {**architecture, "classes": conditioning.classes},

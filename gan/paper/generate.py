@@ -12,14 +12,20 @@ its trajectory (x, y, pupil, jitter averaged out over ``MATCH`` frames) comes cl
 track's, and its shifted frame to the old window's own frame there (so the jitter's phase
 matches too), are kept; the new window is then inertialized: shifted by the remaining difference
 there, the shift fading out over ``SETTLE`` frames (0.5 s). Nothing is blurred: every frame keeps its own motion.
+
+``PaperArchitecture`` is the generator's architecture as its checkpoint records it, typed (gan.checkpoint_schema
+checks it); ``NumpyGenerator`` reads it.
 """
 
 from __future__ import annotations
 
+from typing import Annotated, ClassVar
+
 import numpy as np
+from msgspec import Meta
 
 from ..common.embedding_numpy import embed_labels
-from ..data.labels import Conditioning
+from ..common.schema import Architecture, size
 
 MARGIN = 90
 OVERLAP = 60
@@ -28,6 +34,14 @@ SETTLE = 30
 MATCH = 9
 PHASE_WEIGHT = 1.0
 BATCH = 64
+
+
+class PaperArchitecture(Architecture, frozen=True, tag_field="model", tag="durupinar-cgan-1d"):
+    family: ClassVar[str] = "paper cGAN"
+    latent: Annotated[int, Meta(ge=2, le=4096)]  # noise dimensions; the latent continuity passes on half
+    length: Annotated[int, Meta(multiple_of=4, gt=2 * MARGIN + OVERLAP, le=4096)]  # frames; seams need the overlap
+    embedding: size(4096)
+    kernel: size(63)
 
 
 def _conv(x: np.ndarray, weight: np.ndarray, bias: np.ndarray, padding: int) -> np.ndarray:
@@ -52,11 +66,11 @@ def _batch_norm(x: np.ndarray, tensors: dict, name: str) -> np.ndarray:
 class NumpyGenerator:
     """The generator of a checkpoint: __call__(noise (B, 100), labels (B,)) -> (B, 4, T) in [-1, 1]."""
 
-    def __init__(self, tensors: dict[str, np.ndarray], architecture: dict):
+    def __init__(self, tensors: dict[str, np.ndarray], architecture: PaperArchitecture):
         self.t = {k: v.astype(np.float32) for k, v in tensors.items()}
-        self.length = architecture["length"]
-        self.latent = architecture["latent"]
-        self.traits = Conditioning.parse(architecture["condition"]).traits
+        self.length = architecture.length
+        self.latent = architecture.latent
+        self.traits = architecture.conditioning.traits
 
     def __call__(self, noise: np.ndarray, labels: np.ndarray) -> np.ndarray:
         t, quarter = self.t, self.length // 4

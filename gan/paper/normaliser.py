@@ -5,25 +5,29 @@ normalised to [-1, 1]: x, y -> 2v - 1; pupil -> min-max over the training window
 a soft closure 2 g - 1, g the flag smoothed by a Gaussian of ``BLINK_SIGMA_FRAMES`` (a
 differentiable channel the discriminator can judge). Decoding reads closure > 0 as closed
 and drops closures shorter than ``MIN_BLINK_FRAMES`` (the data's 50 ms lower bound for a
-blink).
+blink). ``Normaliser`` is also the checkpoint metadata's ``normaliser``, typed (gan.checkpoint_schema checks it).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
+from msgspec import Struct
+
+from ..common.schema import real
 
 BLINK_SIGMA_FRAMES = 1.0
 MIN_BLINK_FRAMES = 3  # 50 ms at 60 Hz: the shortest blink the cleaning keeps; shorter closures are dropped
 
 
-@dataclass(frozen=True)
-class Normaliser:
+class Normaliser(Struct, frozen=True):
     """Maps raw features to the model's [-1, 1] channels and back (module docstring)."""
 
-    pupil_min_mm: float
-    pupil_max_mm: float
+    pupil_min_mm: real(ge=0.0, le=20.0)
+    pupil_max_mm: real(ge=0.0, le=20.0)
+
+    def __post_init__(self) -> None:
+        if not self.pupil_min_mm < self.pupil_max_mm:
+            raise ValueError("pupil_min_mm is not below pupil_max_mm")
 
     @classmethod
     def fit(cls, windows: np.ndarray) -> Normaliser:
