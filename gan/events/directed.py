@@ -36,6 +36,7 @@ import numpy as np
 from gazeexport.core.gaze import angles_to_device, device_to_angles
 from gazeexport.core.targets import LookAt
 
+from .fits import MotionFit
 from .render import landing_amplitudes, saccade_durations, toward_next_shares
 from .scanpath import RATE_HZ
 
@@ -68,7 +69,7 @@ class _Plan:
     """Events as they are laid out: landings (x, y), durations (s), whether each holds a target, and
     the start (s) of the last one, as gan.events.render will time them."""
 
-    motion: dict
+    motion: MotionFit
     landings: list[tuple[float, float]] = field(default_factory=list)
     durations: list[float] = field(default_factory=list)
     held: list[bool] = field(default_factory=list)
@@ -104,7 +105,7 @@ def _short_of(start: tuple[float, float], target: tuple[float, float]) -> tuple[
     return float(x), float(y)
 
 
-def directed_events(model_events, look_at: LookAt, seconds: float, motion: dict, rng: np.random.Generator):
+def directed_events(model_events, look_at: LookAt, seconds: float, motion: MotionFit, rng: np.random.Generator):
     """((n, 3) events (duration s, x, y) covering ``seconds``, (n,) True where an event holds a target).
     ``model_events()`` gives the model's next fixation event (duration s, x, y)."""
     targets = look_at.targets
