@@ -26,6 +26,7 @@ from test_retarget_gltf_asset import set_value
 from gazeexport.animation.animate import bake
 from gazeexport.cli import main
 from gazeexport.core.errors import InputError
+from gazeexport.core.limits import MAX_GLTF_NODES
 from gazeexport.formats import glb
 from gazeexport.retarget import gltf_asset
 from gazeexport.retarget.avatar import avatar_files, load_avatar
@@ -252,6 +253,33 @@ def test_corpus_glb_declaring_less_than_its_bin_chunk_is_accepted(source, tmp_pa
     assert written.document["buffers"][0]["byteLength"] == len(written.bin_chunk)
 
 
+@pytest.mark.parametrize("count", [MAX_GLTF_NODES + 1, 10**6])
+@pytest.mark.parametrize("container", [".glb", ".vrm", ".gltf"])
+def test_a_character_of_more_nodes_than_the_limit_is_refused_in_one_line(source, tmp_path, capsys, container, count):
+    _, document, blob, _ = source
+    document = json.loads(json.dumps(document))
+    document["nodes"].extend({} for _ in range(count - len(document["nodes"])))
+    rig = tmp_path / f"many{container}"
+    if container == ".gltf":
+        (tmp_path / "many.bin").write_bytes(blob)
+        document["buffers"][0]["uri"] = "many.bin"
+        rig.write_text(json.dumps(document))
+    else:
+        rig.write_bytes(glb_of(document, blob))
+    code, err = _export(tmp_path, rig, capsys)
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"many{container}: {count} nodes; at most {MAX_GLTF_NODES} are read" in err
+    assert not (tmp_path / "out.glb").exists()
+
+
+def test_a_character_of_as_many_nodes_as_the_limit_is_read(source, tmp_path):
+    _, document, blob, _ = source
+    document = json.loads(json.dumps(document))
+    document["nodes"].extend({} for _ in range(MAX_GLTF_NODES - len(document["nodes"])))
+    asset = gltf_asset.read_asset_bytes(tmp_path / "many.glb", glb_of(document, blob))
+    assert len(asset.document["nodes"]) == MAX_GLTF_NODES
+
+
 def _binary(change):
     """A GLB of the reference head with ``change(document, blob: bytearray)`` applied."""
 
@@ -319,6 +347,10 @@ VALIDATE_CASES = {
     "buffer on the network": (_binary(lambda d, b: d["buffers"][0].update(uri="https://x.org/a.bin")), "only files"),
     "buffer outside the folder": (_binary(lambda d, b: d["buffers"][0].update(uri="../../etc/passwd")), "outside"),
     "image by absolute path": (_binary(lambda d, b: d.update(images=[{"uri": "/etc/passwd"}])), "only files"),
+    "a million nodes": (
+        _binary(lambda d, b: d["nodes"].extend({} for _ in range(10**6))),
+        r"Validator\] not run: .*1000006 nodes(.|\n)*cannot read the file as glTF: .*1000006 nodes; at most 20000",
+    ),
 }
 
 

@@ -7,7 +7,7 @@ import re
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, OverLimit
 from .limits import MAX_JSON_BYTES, MAX_JSON_DEPTH
 
 _STRINGS = re.compile(rb'"[^"\\]*(?:\\.[^"\\]*)*"')  # unrolled: no backtracking state per character
@@ -38,13 +38,13 @@ def _refuse_constant(name: str):
 
 def parse_json(data: bytes, what: str):
     """The value of JSON ``data`` (a UTF-8 byte-order mark is skipped); InputError naming ``what``
-    when it is larger than MAX_JSON_BYTES, nested deeper than MAX_JSON_DEPTH, not UTF-8, not
-    JSON, or holds NaN or Infinity (Python writes them; JSON has no such literals)."""
+    when it is larger than MAX_JSON_BYTES or nested deeper than MAX_JSON_DEPTH (OverLimit), not UTF-8,
+    not JSON, or holds NaN or Infinity (Python writes them; JSON has no such literals)."""
     if len(data) > MAX_JSON_BYTES:
-        raise InputError(f"{what}: {len(data)} bytes of JSON; at most {MAX_JSON_BYTES} are read")
+        raise OverLimit(f"{what}: {len(data)} bytes of JSON; at most {MAX_JSON_BYTES} are read")
     depth = json_depth(data)
     if depth > MAX_JSON_DEPTH:
-        raise InputError(f"{what}: JSON nested {depth} levels deep; at most {MAX_JSON_DEPTH} are read")
+        raise OverLimit(f"{what}: JSON nested {depth} levels deep; at most {MAX_JSON_DEPTH} are read")
     try:
         return json.loads(data.decode("utf-8-sig"), parse_constant=_refuse_constant)
     except UnicodeDecodeError:

@@ -22,6 +22,10 @@ MAX_BATCH_RECORD_BYTES = 256 * 2**20
 """A batch record (OUTDIR/batch.jsonl, or an earlier version's batch.json): a row of three files takes
 about 600 bytes, so 400 000 rows, 40 times the 10 000-clip batch the README projects; a larger batch is
 split across output folders. Reading keeps only the manifest's rows, so this bounds the time to read it."""
+MAX_GLTF_NODES = 20_000
+"""Nodes of a glTF document (.glb, .vrm, .gltf): real characters have a few hundred (a Ready Player Me avatar
+about 70, a VRoid VRM 300 to 700 with its spring bones) to a few thousand (a film face rig); reading,
+mapping and writing take about 0.1 ms per node, so the bound keeps any file to a couple of seconds."""
 MIN_FOCUS_M, MAX_FOCUS_M = 0.05, 1000.0
 """Convergence distance (m): nearer than 5 cm the eyes would cross, beyond 1 km they are parallel."""
 MAX_SEED = 2**63 - 1

@@ -1,25 +1,27 @@
 """A .glb or .gltf file as plain JSON and the bytes of each of its buffers, read safely.
 
 The file and every file it names are read as regular files within MAX_ASSET_FILE_BYTES, the
-JSON strictly (gazeexport.core.json_text), URIs by gazeexport.formats.uris' rules. Every
-problem is an InputError naming the file.
+JSON strictly (gazeexport.core.json_text), a document of more than MAX_GLTF_NODES nodes refused
+before anything walks them, URIs by gazeexport.formats.uris' rules. Every problem is an
+InputError naming the file (OverLimit for a limit passed).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from gazeexport.core.errors import InputError
+from gazeexport.core.errors import InputError, OverLimit
 from gazeexport.core.files import read_regular, shown
 from gazeexport.core.json_text import parse_json
-from gazeexport.core.limits import MAX_ASSET_FILE_BYTES
+from gazeexport.core.limits import MAX_ASSET_FILE_BYTES, MAX_GLTF_NODES
 
 from . import glb, uris
 
 
 def parse_gltf(path: Path, data: bytes, container: str) -> tuple[dict, bytes | None, bytes]:
     """(document, BIN chunk or None, raw chunks after it) of a file's bytes; ``container``: "glb"
-    or "gltf". The document is a JSON object, not yet checked against the glTF schema."""
+    or "gltf". The document is a JSON object of at most MAX_GLTF_NODES nodes, not yet checked against the
+    glTF schema."""
     if container == "glb":
         try:
             text, bin_chunk, extra = glb.split(data)
@@ -30,6 +32,9 @@ def parse_gltf(path: Path, data: bytes, container: str) -> tuple[dict, bytes | N
     document = parse_json(text, f"{shown(path)}: the glTF JSON")
     if not isinstance(document, dict):
         raise InputError(f"{shown(path)}: the glTF JSON is not an object")
+    nodes = document.get("nodes")
+    if isinstance(nodes, list) and len(nodes) > MAX_GLTF_NODES:
+        raise OverLimit(f"{shown(path)}: {len(nodes)} nodes; at most {MAX_GLTF_NODES} are read")
     return document, bin_chunk, extra
 
 

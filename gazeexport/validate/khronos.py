@@ -13,7 +13,7 @@ import subprocess
 from functools import cache
 from pathlib import Path
 
-from gazeexport.core.errors import InputError
+from gazeexport.core.errors import InputError, OverLimit
 from gazeexport.core.files import shown
 from gazeexport.formats import uris
 from gazeexport.formats.gltf_files import read_gltf
@@ -52,10 +52,13 @@ def unavailable_reason() -> str | None:
 
 
 def _unsafe_links(path: Path) -> str | None:
-    """Why the validator must not open the files the glTF names (it reads any path it is given):
-    a URI export would refuse, or one naming a pipe or device; None when they are safe."""
+    """Why the validator must not open the file or the files the glTF names (it reads any path it is given):
+    the file is past our limits, a URI export would refuse, or one naming a pipe or device; None when they
+    are safe."""
     try:
         document, _ = read_gltf(path)
+    except OverLimit as error:
+        return str(error)  # past the limits for the validator too: its time and memory grow with the file's claims
     except InputError:
         return None  # the validator reads no links of a file it cannot parse
     for key in ("buffers", "images"):
