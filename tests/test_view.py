@@ -130,6 +130,48 @@ def test_a_download_name_cannot_add_a_header():
     assert value.startswith("attachment; filename=\"h_ad___Set-Cookie__x_1.glb\"; filename*=UTF-8''h%C3%A9ad%22%0D%0A")
 
 
+def exchange(port: int, request: bytes) -> bytes:
+    """Everything the server answers to the raw bytes ``request`` on a fresh connection, until it closes it."""
+    with socket.create_connection(("127.0.0.1", port), timeout=30) as client:
+        try:
+            client.sendall(request)
+            client.shutdown(socket.SHUT_WR)
+        except OSError:
+            pass  # the server answered and closed before it read everything (a request line too long)
+        answer = b""
+        while chunk := client.recv(1 << 16):
+            answer += chunk
+        return answer
+
+
+@pytest.mark.parametrize(
+    "line, status, allow",
+    [
+        ("GET /static/app.js\0 HTTP/1.1", 400, None),  # a NUL byte: not a name on disk
+        ("GET /static/" + "a" * 5000 + " HTTP/1.1", 400, None),  # longer than a file name may be
+        ("GET /static/" + "a/" * 3000 + " HTTP/1.1", 400, None),  # longer than a path may be
+        ("GET /static/../server.py HTTP/1.1", 400, None),
+        ("GET /static/./app.js HTTP/1.1", 400, None),  # only the shipped names, exactly
+        ("HEAD / HTTP/1.1", 405, "GET"),
+        ("BREW /static/app.js HTTP/1.1", 405, "GET"),
+        ("PUT /api/sample HTTP/1.1", 405, "POST"),
+        ("GET / HTTP/x.y", 400, None),  # a bad version: still answered with a status line
+        ("GET /", 200, None),  # HTTP/0.9's form: answered as HTTP/1.0, with a status line
+    ],
+)
+def test_a_hostile_request_line_gets_a_status_line_and_a_4xx(server, capfd, line, status, allow):
+    httpd, _ = server
+    port = httpd.server_address[1]
+    answer = exchange(port, f"{line}\r\nHost: 127.0.0.1:{port}\r\n\r\n".encode())
+    head, _, body = answer.partition(b"\r\n\r\n")
+    assert head.startswith(f"HTTP/1.0 {status} ".encode()), answer[:200]
+    if allow:
+        assert f"\r\nAllow: {allow}\r\n".encode() in head + b"\r\n"
+    if line.startswith("HEAD"):
+        assert body == b""  # a HEAD answer has headers only
+    assert "Traceback" not in capfd.readouterr().err
+
+
 def test_a_client_that_leaves_mid_answer_ends_quietly(server, capfd):
     _, url = server
     port = int(url.rsplit(":", 1)[1].strip("/"))

@@ -16,7 +16,9 @@ It answers only itself: a request whose Host is not 127.0.0.1:PORT or localhost:
 page's), or whose Origin is another site's, gets 403; sampling takes POST with the token the server
 wrote into the page it served, so no other page can start it; a download's file name is sent as
 printable ASCII (with the UTF-8 name beside it, percent-encoded), so a character file's name cannot
-add a header; a client that leaves mid-answer ends its request quietly.
+add a header; a client that leaves mid-answer ends its request quietly. ``/static/`` serves only the
+shipped files, by their exact names (a request's path is never looked up on disk); a method other than
+GET and POST gets 405; every answer, to a malformed request line too, has a status line and headers.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ import re
 import secrets
 import threading
 from collections import OrderedDict
+from functools import cache
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
@@ -104,6 +107,14 @@ class Busy(InputError):
     """The server is sampling another clip."""
 
 
+@cache
+def shipped_files() -> dict[str, Path]:
+    """What /static/ serves: each file shipped in gazeexport/view/static by its path there (``vendor/three/LICENSE``).
+    A request names one of them exactly or gets 400; the name is never looked up on disk."""
+    root = Path(str(STATIC))
+    return {path.relative_to(root).as_posix(): path for path in sorted(root.rglob("*")) if path.is_file()}
+
+
 def attachment(name: str) -> str:
     """A Content-Disposition value for a download named ``name``: its printable ASCII letters, digits and
     ``._-`` as they are and every other character as ``_``, plus the exact UTF-8 name percent-encoded."""
@@ -117,6 +128,8 @@ class PageHandler(BaseHTTPRequestHandler):
 
     clips: Clips  # the server's clips and the page's token: set on each server's own subclass (make_server)
     token: str
+    default_request_version = "HTTP/1.0"  # a request line without one (malformed, or HTTP/0.9) is still
+    # answered with a status line and headers; http.server's default, HTTP/0.9, answers with neither
 
     def handle(self) -> None:
         try:
@@ -130,6 +143,13 @@ class PageHandler(BaseHTTPRequestHandler):
     def do_POST(self) -> None:  # noqa: N802
         self._answer("POST")
 
+    def __getattr__(self, name: str):
+        """``do_<METHOD>`` for every other method (HEAD, PUT, any word): a 405 from _answer, where http.server
+        would answer 501."""
+        if name.startswith("do_"):
+            return lambda: self._answer(name.removeprefix("do_"))
+        raise AttributeError(name)
+
     def _answer(self, method: str) -> None:
         url = urlparse(self.path)
         try:
@@ -138,14 +158,14 @@ class PageHandler(BaseHTTPRequestHandler):
                 self._json(HTTPStatus.FORBIDDEN, {"error": refused})
             elif url.path == "/api/sample":
                 if method != "POST":
-                    self._json(HTTPStatus.METHOD_NOT_ALLOWED, {"error": "sampling takes POST, from the page"})
+                    self._json(HTTPStatus.METHOD_NOT_ALLOWED, {"error": "sampling takes POST, from the page"}, "POST")
                 elif not hmac.compare_digest(self.headers.get(TOKEN_HEADER, ""), self.token):
                     self._json(HTTPStatus.FORBIDDEN, {"error": "sampling takes the token of the page served here"})
                 else:
                     query = {key: values[0] for key, values in parse_qs(url.query).items()}
                     self._json(HTTPStatus.OK, self.clips.sample(query))
             elif method != "GET":
-                self._json(HTTPStatus.METHOD_NOT_ALLOWED, {"error": f"{url.path[:60]} takes GET"})
+                self._json(HTTPStatus.METHOD_NOT_ALLOWED, {"error": f"{url.path[:60]} takes GET"}, "GET")
             elif url.path == "/":
                 page = (STATIC / "index.html").read_bytes()
                 page = page.replace(TOKEN_SLOT, TOKEN_SLOT.replace(b'content=""', f'content="{self.token}"'.encode()))
@@ -175,22 +195,25 @@ class PageHandler(BaseHTTPRequestHandler):
         return ""
 
     def _static(self, name: str) -> None:
-        root = Path(str(STATIC)).resolve()
-        target = (root / name).resolve()
-        if not target.is_relative_to(root) or not target.is_file():
+        target = shipped_files().get(name)
+        if target is None:
             raise InputError(f"no file {name[:60]}")
         kind = "text/javascript" if target.suffix == ".js" else mimetypes.guess_type(target.name)[0]
         self._send(HTTPStatus.OK, target.read_bytes(), kind or "application/octet-stream")
 
-    def _json(self, status: HTTPStatus, value: dict) -> None:
-        self._send(status, json.dumps(value).encode("utf-8"), "application/json")
+    def _json(self, status: HTTPStatus, value: dict, allow: str | None = None) -> None:
+        """Answer ``value`` as JSON; ``allow``: the methods a 405's resource takes."""
+        headers = {"Allow": allow} if allow else None
+        self._send(status, json.dumps(value).encode("utf-8"), "application/json", headers)
 
     def _send(self, status: HTTPStatus, body: bytes, kind: str, headers: dict | None = None) -> None:
+        """Answer ``status`` with ``body`` (its headers only, to a HEAD request)."""
         self.send_response(status)
         for key, value in {"Content-Type": kind, "Content-Length": str(len(body)), **(headers or {})}.items():
             self.send_header(key, value)
         self.end_headers()
-        self.wfile.write(body)
+        if self.command != "HEAD":
+            self.wfile.write(body)
 
     def log_message(self, format: str, *args) -> None:  # quiet: the CLI prints the URL only
         pass
