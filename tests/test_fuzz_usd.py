@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 
 from gazeexport.animation.animate import bake
 from gazeexport.cli import main
-from gazeexport.core.limits import MAX_USD_NESTING
+from gazeexport.core.limits import MAX_USD_NESTING, MAX_USD_PRIMS
 from gazeexport.core.track import GazeTrack
 from helpers.fuzz import outcome
 from helpers.tracks import write_synthetic, write_track_csv
@@ -212,6 +212,24 @@ def test_campaign_skeleton_of_100000_joints_is_checked_in_one_pass(tmp_path, cha
     result = subprocess.run([*command, "-o", str(out)], capture_output=True, text=True, timeout=120)
     assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
     assert "names joint 'Head/J0' more than once" in result.stderr and not out.exists()
+
+
+def test_a_stage_composing_more_prims_than_the_limit_is_refused_in_one_line(tmp_path, capsys, char_usda):
+    """References multiply prims: 101 prims referencing one layer of 200 compose 20,301 from 13 kB of text."""
+    text, track = char_usda
+    folder = _character_folder(tmp_path, text)
+    trees = "".join(f'    def Xform "t{i}"\n    {{\n    }}\n' for i in range(200))
+    grove = f'#usda 1.0\n(\n    defaultPrim = "Grove"\n)\n\ndef Xform "Grove"\n{{\n{trees}}}\n'
+    (folder / "grove.usda").write_text(grove)
+    groves = MAX_USD_PRIMS // 200 + 1
+    body = "".join(
+        f'    def "g{i}" (\n        references = @grove.usda@\n    )\n    {{\n    }}\n' for i in range(groves)
+    )
+    rig = _over(folder / "forest.usda", body=body)
+    err = _refused(capsys, rig, track, tmp_path / "out.usda")
+    assert f"forest.usda: the composed stage has more than {MAX_USD_PRIMS} prims; refused" in err
+    assert main(["validate", str(rig)]) == 2
+    assert f"more than {MAX_USD_PRIMS} prims" in capsys.readouterr().err
 
 
 def _character_folder(tmp_path, text: str):

@@ -35,9 +35,9 @@ from pathlib import Path
 
 from pxr import Sdf, Tf, Usd, UsdUtils
 
-from gazeexport.core.errors import InputError
+from gazeexport.core.errors import InputError, OverLimit
 from gazeexport.core.files import check_regular, shown
-from gazeexport.core.limits import MAX_ASSET_FILE_BYTES, MAX_USD_ASSET_PATHS, MAX_USD_NESTING
+from gazeexport.core.limits import MAX_ASSET_FILE_BYTES, MAX_USD_ASSET_PATHS, MAX_USD_NESTING, MAX_USD_PRIMS
 
 from .suffixes import USD, suffix
 from .uris import inside, usd_relative
@@ -79,9 +79,12 @@ def open_layers(path: Path, what: str, also: Path | None = None, hint: str = "")
 def check_composed(stage: Usd.Stage, name: str) -> None:
     """InputError when a prim of the composed ``stage`` (instances' prototypes included) sits deeper than
     MAX_USD_NESTING: references can stack layers, each shallow enough, and OpenUSD's writers recurse
-    per level."""
+    per level; OverLimit when it has more than MAX_USD_PRIMS prims (references can multiply them too),
+    found before anything else walks them."""
     prototypes = (Usd.PrimRange.AllPrims(prototype) for prototype in stage.GetPrototypes())
-    for prim in itertools.chain(stage.TraverseAll(), *prototypes):
+    for count, prim in enumerate(itertools.chain(stage.TraverseAll(), *prototypes), 1):
+        if count > MAX_USD_PRIMS:
+            raise OverLimit(f"{name}: the composed stage has more than {MAX_USD_PRIMS} prims; refused")
         if prim.GetPath().pathElementCount > MAX_USD_NESTING:
             raise InputError(
                 f"{name}: the composed stage nests prims deeper than {MAX_USD_NESTING} levels (its references stack "
