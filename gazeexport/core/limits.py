@@ -26,6 +26,10 @@ MAX_BATCH_RECORD_BYTES = 256 * 2**20
 """A batch record (OUTDIR/batch.jsonl, or an earlier version's batch.json): a row of three files takes
 about 600 bytes, so 400 000 rows, 40 times the 10 000-clip batch the README projects; a larger batch is
 split across output folders. Reading keeps only the manifest's rows, so this bounds the time to read it."""
+MAX_GLTF_NODES = 20_000
+"""Nodes of a glTF document (.glb, .vrm, .gltf): real characters have a few hundred (a Ready Player Me avatar
+about 70, a VRoid VRM 300 to 700 with its spring bones) to a few thousand (a film face rig); reading,
+mapping and writing take about 0.1 ms per node, so the bound keeps any file to a couple of seconds."""
 MIN_FOCUS_M, MAX_FOCUS_M = 0.05, 1000.0
 """Convergence distance (m): nearer than 5 cm the eyes would cross, beyond 1 km they are parallel."""
 MAX_SEED = 2**63 - 1
@@ -39,6 +43,11 @@ MAX_USD_NESTING = 1000
 """Nesting of a USD layer (prims, variants, dictionaries, lists and tuples, counted together) and of the
 composed stage's prims: characters need a few dozen; OpenUSD's text parser and writers recurse per level
 (26.11's parser crashed between 40,000 and 60,000 levels on an 8 MiB stack)."""
+MAX_USD_PRIMS = 20_000
+"""Prims of a USD character's composed stage: real ones have tens to a few thousand (a Skeleton holds all its
+joints in one prim; meshes, materials and their shaders add the rest); our per-prim work after OpenUSD has
+composed the stage (finding the Skeleton, listing the layers, writing the layer over it) takes about 0.1 ms a
+prim, and OpenUSD's own reading and composing as long again, before the count can be taken."""
 MAX_USD_ASSET_PATHS = 100_000
 """Asset paths a USD character's layers name (layers, textures; each layer's distinct ones, summed): real
 ones have hundreds; each is checked on disk, and the bound keeps millions of paths from filling memory."""
