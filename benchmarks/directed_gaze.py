@@ -19,6 +19,7 @@ import numpy as np
 from gan.sampling import sample_code
 from gazeexport.animation.animate import animate
 from gazeexport.animation.clip import read_clip
+from gazeexport.core.direction import Direction
 from gazeexport.core.gaze import device_to_angles
 from gazeexport.core.rates import RATE_HZ
 from gazeexport.core.targets import GazeTargets, LookAt
@@ -35,7 +36,7 @@ ON_TARGET_DEG = 2.0
 
 def played_errors(code: str, seed: int, look_at: LookAt, seconds: float, folder: Path):
     """(error deg per played frame, played clip) of one directed clip."""
-    sampled = sample_code(code, seconds, seed, look_at=look_at)
+    sampled = sample_code(code, seconds, seed, direction=Direction(look_at))
     path = folder / "clip.glb"
     rig = load_rig("reference")
     path.write_bytes(glb_bytes(animate(sampled.track, rig, fps=RATE_HZ, smooth=not sampled.clean), rig))

@@ -21,11 +21,11 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from gazeexport.core.direction import Direction
 from gazeexport.core.errors import InputError
 from gazeexport.core.files import shown
 from gazeexport.core.limits import MAX_TRACK_S
 from gazeexport.core.rates import RATE_HZ
-from gazeexport.core.targets import LookAt
 from gazeexport.core.track import GazeTrack
 
 from .checkpoint_schema import Checkpoint, check_model
@@ -34,7 +34,7 @@ from .common.checkpoint import load_checkpoint
 from .data.labels import JOINT, Conditioning, LabelChoice, choose_label, parse_code
 from .events import sampling as event_sampling
 from .events.fits import EventGANArchitecture, EventMDNArchitecture
-from .events.sampling import NumpyEventGenerator, NumpyEventMDN
+from .events.sampling import UNDIRECTED, NumpyEventGenerator, NumpyEventMDN
 from .paper.generate import NumpyGenerator, PaperArchitecture, generate_channels
 from .paper.normaliser import Normaliser
 
@@ -157,27 +157,27 @@ def sample_code(
     seed: int,
     model: str | Path | None = None,
     loop: bool = False,
-    look_at: LookAt | None = None,
+    direction: Direction = UNDIRECTED,
 ) -> Sampled:
     """A duration_s track for an OCEAN code (gan.data.labels: five of L/M/H/?), from ``model`` (a shipped
     set's name, default ``events``, a checkpoint folder or one checkpoint); the same seed gives the
-    same track; ``look_at``: the eyes hold its targets. What gazeexport sample writes."""
+    same track; ``direction``: gazeexport.core.direction's controls. What gazeexport sample writes."""
     bins = parse_code(code)
     given = code.strip().upper()
     joint = load_named(model, JOINT, given) if sum(b is not None for b in bins) != 1 else None
     choice = choose_label(bins, joint.class_windows if joint else {}, np.random.default_rng(seed))
     chosen = joint or load_named(model, choice.conditioning, choice.code)
-    track = sample(chosen, choice.label, duration_s, seed, loop, look_at)
+    track = sample(chosen, choice.label, duration_s, seed, loop, direction)
     note = unseen_note(chosen, choice.label, choice.code)
     return Sampled(track, choice, note, chosen.tracks_are_clean, chosen.family)
 
 
 def sample(
-    model: Model, label: int, duration_s: float, seed: int, loop: bool = False, look_at: LookAt | None = None
+    model: Model, label: int, duration_s: float, seed: int, loop: bool = False, direction: Direction = UNDIRECTED
 ) -> GazeTrack:
     """A duration_s track (60 Hz, time from 0) for one class label of a loaded model; ``loop``
-    (event model only): the last frame equals the first and leads into it like any other; ``look_at``
-    (event model only, not with ``loop``): the eyes hold its targets (gan.events.directed)."""
+    (event model only): the last frame equals the first and leads into it like any other; ``direction``
+    (gazeexport.core.direction; all but the blink rate need the event model, and look-at targets do not loop)."""
     if not 0 < duration_s <= MAX_TRACK_S:
         raise InputError(f"duration must be more than 0 s and at most {MAX_TRACK_S:g} s, not {duration_s:g} s")
     classes = model.checkpoint.architecture.classes
@@ -185,27 +185,32 @@ def sample(
         raise InputError(f"label {label} is outside the model's {classes} classes")
     if loop and not model.is_event_model:
         raise InputError("--loop needs the event model (the default); the paper model's tracks do not loop")
-    if look_at is not None:
-        _check_look_at(model, look_at, duration_s, loop)
+    _check_direction(model, direction, duration_s, loop)
     frames = int(round(duration_s * RATE_HZ)) + 1
     with threadpool_limits(1):  # multithreaded BLAS sums in another order: the same seed must give the same bytes
         if model.is_event_model:
-            raw = event_sampling.track(model.generator, model.checkpoint.event_fit, label, frames, seed, loop, look_at)
+            fit = model.checkpoint.event_fit
+            raw = event_sampling.track(model.generator, fit, label, frames, seed, loop, direction)
             blink = raw[:, 3].astype(np.uint8)
         else:
             channels, _ = generate_channels(model.generator, label, frames, seed)
             raw = model.normaliser.decode(channels)
-            blink = blinks.sample(model.checkpoint.blinks, label, frames, np.random.default_rng([seed, 1]))
+            fit = model.checkpoint.blinks
+            rate = None if direction.blink_rate is None else direction.blink_rate.of(blinks.rate(fit, label))
+            blink = blinks.sample(fit, label, frames, np.random.default_rng([seed, 1]), rate)
     return GazeTrack(np.arange(frames) / RATE_HZ, raw[:, 0], raw[:, 1], raw[:, 2], blink)
 
 
-def _check_look_at(model: Model, look_at: LookAt, duration_s: float, loop: bool) -> None:
-    """InputError where the look-at targets cannot direct this clip."""
-    if not model.is_event_model:
-        raise InputError("--look-at needs the event model (the default); the paper model makes whole windows")
+def _check_direction(model: Model, direction: Direction, duration_s: float, loop: bool) -> None:
+    """InputError where ``direction`` cannot direct this clip."""
+    if direction.shapes_motion and not model.is_event_model:
+        option = "--look-at needs" if direction.look_at is not None else "--gaze-range and --pupil-offset need"
+        raise InputError(f"{option} the event model (the default); the paper model makes whole windows")
+    if direction.look_at is None:
+        return
     if loop:
         raise InputError("--look-at and --loop do not go together: a directed clip ends where its targets leave it")
-    first = float(look_at.targets.time[0])
+    first = float(direction.look_at.targets.time[0])
     if first >= duration_s:
         raise InputError(
             f"the first look-at target comes at {first:g} s, at or after the clip's end ({duration_s:g} s)"

@@ -212,6 +212,24 @@ def _character(rig_name, profile, maps, character, lids_only=False):
     type=float,
     help="With --look-at: the share of each hold on the target, above 0 to 1 (default 0.75); the rest are glances.",
 )
+@click.option(
+    "--blink-rate",
+    help="Blinks per minute (12, 12/min; up to 60) or a factor on the personality's rate (0.5x; up to 4x).",
+)
+@click.option(
+    "--gaze-range",
+    type=float,
+    default=1.0,
+    show_default=True,
+    help="Factor on how far the eyes roam (saccade sizes and spread; 0.1 to 1.5); saccades keep the main sequence.",
+)
+@click.option(
+    "--pupil-offset",
+    type=float,
+    default=0.0,
+    show_default=True,
+    help="Millimetres added to the pupil's level (-3 to 3), held within 1-10 mm.",
+)
 @_character_options
 @_output_option
 @click.option(
@@ -234,6 +252,9 @@ def sample(
     loop,
     look_at,
     attention,
+    blink_rate,
+    gaze_range,
+    pupil_offset,
     rig_name,
     profile,
     maps,
@@ -252,7 +273,14 @@ def sample(
 
     seconds, seed_value = parse_duration(duration), parse_seed(seed)
     jobs.sample(
-        jobs.Clip(code, seconds, seed_value, chosen, loop, _look_at(look_at, attention)),
+        jobs.Clip(
+            code,
+            seconds,
+            seed_value,
+            chosen,
+            loop,
+            _direction(look_at, attention, blink_rate, gaze_range, pupil_offset),
+        ),
         _character(rig_name, profile, maps, character, lids_only),
         jobs.Outputs(output, formats, force, flatten=flatten, plot=plot),
         jobs.Motion(fps, focus_distance, not no_filter),
@@ -260,15 +288,22 @@ def sample(
     )
 
 
-def _look_at(path: Path | None, attention: float | None):
-    """The --look-at targets with --attention (gazeexport.core.targets.LookAt), None without --look-at."""
-    if path is None:
-        if attention is not None:
-            raise InputError("--attention is the share of time on a --look-at target: give --look-at too")
-        return None
+def _direction(
+    look_at: Path | None, attention: float | None, blink_rate: str | None, gaze_range: float, pupil_offset: float
+):
+    """The sample's art direction (gazeexport.core.direction.Direction) from its options."""
+    from gazeexport.core.direction import BlinkRate, Direction
     from gazeexport.core.targets import DEFAULT_ATTENTION, LookAt, read_look_at_csv
 
-    return LookAt(read_look_at_csv(path), DEFAULT_ATTENTION if attention is None else attention)
+    if look_at is None and attention is not None:
+        raise InputError("--attention is the share of time on a --look-at target: give --look-at too")
+    targets = (
+        None
+        if look_at is None
+        else LookAt(read_look_at_csv(look_at), DEFAULT_ATTENTION if attention is None else attention)
+    )
+    rate = None if blink_rate is None else BlinkRate.parse(blink_rate)
+    return Direction(targets, rate, gaze_range, pupil_offset)
 
 
 @cli.command()

@@ -140,9 +140,12 @@ def rate(model: BlinkFit, label: int) -> float:
     return float(value) if value is not None else float(np.nanmean([v for v in model.rate_per_bin if v is not None]))
 
 
-def sample(model: BlinkFit, label: int, frames: int, rng: np.random.Generator) -> np.ndarray:
-    """(frames,) 0/1 blink flags at 60 Hz, stationary from the first frame."""
-    mean_interval = 60.0 / max(rate(model, label), 1e-3)
+def sample(
+    model: BlinkFit, label: int, frames: int, rng: np.random.Generator, per_minute: float | None = None
+) -> np.ndarray:
+    """(frames,) 0/1 blink flags at 60 Hz, stationary from the first frame; ``per_minute``: blink at that
+    rate instead of the label's (durations and interval shape stay the model's)."""
+    mean_interval = 60.0 / max(rate(model, label) if per_minute is None else per_minute, 1e-3)
     shape = model.interval_shape
     histogram = np.array(model.durations_frames, float)
     span = frames / RATE_HZ + BURN_IN_S

@@ -18,9 +18,12 @@ checkpoint's metadata is read typed (gan.events.fits): the architectures, the sc
 
 from __future__ import annotations
 
+import msgspec
 import numpy as np
 
-from gazeexport.core.targets import LookAt
+from gazeexport.core.direction import Direction
+from gazeexport.core.gaze import angles_to_device, device_to_angles
+from gazeexport.core.track import PUPIL_RANGE_MM
 
 from ..common import blinks
 from ..common.embedding_numpy import embed_labels, label_digits
@@ -35,6 +38,7 @@ BURN_IN = 2
 MAX_FIXATION_S = 4.0
 SEQUENCE = 16  # events per step of the chain (the GAN's length) and per burn-in unit
 ADDITIVE_RIDGE = 1e-2
+UNDIRECTED = Direction()
 STREAM_CHUNK_S = 60.0  # seconds of scanpath an EventStream draws at a time
 
 
@@ -214,19 +218,33 @@ def _mlp(t: dict, h: np.ndarray) -> np.ndarray:
 
 class EventStream:
     """The network's fixation events (duration s, x, y) for one label, one at a time: __call__ gives the
-    next, drawing scanpaths of ``STREAM_CHUNK_S`` as they are used up."""
+    next, drawing scanpaths of ``STREAM_CHUNK_S`` as they are used up, each spread by ``gaze_range``."""
 
-    def __init__(self, generator: EventNetwork, scale: EventScale, label: int, rng: np.random.Generator):
+    def __init__(self, generator: EventNetwork, scale: EventScale, label: int, rng: np.random.Generator, gaze_range):
         self.generator, self.scale, self.label, self.rng = generator, scale, label, rng
+        self.gaze_range = gaze_range
         self.events, self.used = np.empty((0, 3)), 0
 
     def __call__(self) -> np.ndarray:
         if self.used == len(self.events):
             labels = np.array([self.label])
-            self.events = self.generator.scanpaths(self.scale, labels, STREAM_CHUNK_S, self.rng)[0]
-            self.used = 0
+            drawn = self.generator.scanpaths(self.scale, labels, STREAM_CHUNK_S, self.rng)[0]
+            self.events, self.used = spread_landings(drawn, self.gaze_range), 0
         self.used += 1
         return self.events[self.used - 1]
+
+
+def spread_landings(events: np.ndarray, factor: float) -> np.ndarray:
+    """(n, 3) events with their landing points' yaw and pitch spread ``factor`` times as far around their
+    duration-weighted mean, reflected into the view; ``events`` themselves at factor 1."""
+    if factor == 1.0:
+        return events
+    yaw, pitch = device_to_angles(events[:, 1], events[:, 2])
+    weights = events[:, 0] / events[:, 0].sum()
+    yaw = np.dot(weights, yaw) + factor * (yaw - np.dot(weights, yaw))
+    pitch = np.dot(weights, pitch) + factor * (pitch - np.dot(weights, pitch))
+    x, y = angles_to_device(yaw, pitch)
+    return np.column_stack([events[:, 0], render.reflect(x), render.reflect(y)])
 
 
 def track(
@@ -236,20 +254,37 @@ def track(
     frames: int,
     seed: int,
     loop: bool = False,
-    look_at: LookAt | None = None,
+    direction: Direction = UNDIRECTED,
 ) -> np.ndarray:
     """(frames, 4) x, y, pupil_mm, blink of one clip for one class label from ``generator`` and the rest of its
-    checkpoint, ``fit``; deterministic per seed; ``look_at``: the eyes hold its targets (gan.events.directed)
-    instead of looking about freely."""
+    checkpoint, ``fit``, directed by ``direction`` (gazeexport.core.direction: the eyes hold its look-at
+    targets through gan.events.directed, its blink rate, gaze range and pupil offset); deterministic per seed."""
     rng = np.random.default_rng([seed, 2])
     held = None
-    if look_at is None:
-        events = generator.scanpaths(fit.scale, np.array([label]), frames / RATE_HZ, rng)[0]
+    if direction.look_at is None:
+        drawn = generator.scanpaths(fit.scale, np.array([label]), frames / RATE_HZ, rng)[0]
+        events = spread_landings(drawn, direction.gaze_range)
     else:
-        stream = EventStream(generator, fit.scale, label, rng)
-        events, held = directed.directed_events(stream, look_at, frames / RATE_HZ, fit.motion, rng)
-    flags = blinks.sample(fit.blinks, label, frames, np.random.default_rng([seed, 1]))
-    return render.render(events, fit.motion, fit.pupil, pupil_offset(fit.pupil, label), flags, rng, loop, held)
+        stream = EventStream(generator, fit.scale, label, rng, direction.gaze_range)
+        events, held = directed.directed_events(stream, direction.look_at, frames / RATE_HZ, fit.motion, rng)
+    flags = blinks.sample(
+        fit.blinks, label, frames, np.random.default_rng([seed, 1]), _blinks_per_minute(fit, label, direction)
+    )
+    pupil, level = _pupil(fit.pupil, pupil_offset(fit.pupil, label), direction.pupil_offset_mm)
+    return render.render(events, fit.motion, pupil, level, flags, rng, loop, held)
+
+
+def _blinks_per_minute(fit: EventModelFit, label: int, direction: Direction) -> float | None:
+    """The directed blink rate (None: the label's own)."""
+    return None if direction.blink_rate is None else direction.blink_rate.of(blinks.rate(fit.blinks, label))
+
+
+def _pupil(pupil: PupilFit, level_mm: float, offset_mm: float) -> tuple[PupilFit, float]:
+    """The pupil fit and level moved by ``offset_mm``, its range held within a human pupil's (as they are at 0)."""
+    if offset_mm == 0.0:
+        return pupil, level_mm
+    low, high = (float(np.clip(v + offset_mm, *PUPIL_RANGE_MM)) for v in pupil.range_mm)
+    return msgspec.structs.replace(pupil, range_mm=[low, high]), float(np.clip(level_mm + offset_mm, low, high))
 
 
 def windows(

@@ -12,16 +12,16 @@ retargeting stack for a character file.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from gazeexport.core.atomic import check_writable, write_files
+from gazeexport.core.direction import Direction
 from gazeexport.core.errors import InputError, missing_extra
 from gazeexport.core.files import shown
 from gazeexport.core.rates import ANIMATION_FPS
-from gazeexport.core.targets import LookAt
 from gazeexport.core.track import GazeTrack
 from gazeexport.formats.suffixes import (
     ANIM_ONLY,
@@ -77,14 +77,15 @@ class Motion:
 @dataclass(frozen=True)
 class Clip:
     """What to sample: an OCEAN code (gan.data.labels), its length, the seed, the model (None: the default),
-    whether the clip loops, and the look-at targets its eyes hold (None: they look about freely)."""
+    whether the clip loops, and how it is directed (gazeexport.core.direction: look-at targets, blink rate,
+    gaze range, pupil offset; Direction() is the model as it is)."""
 
     code: str
     duration_s: float = 30.0
     seed: int = 0
     model: str | None = None
     loop: bool = False
-    look_at: LookAt | None = None
+    direction: Direction = field(default_factory=Direction)
 
     @property
     def label(self) -> str:
@@ -181,7 +182,7 @@ def _sampled(clip: Clip):
     """The clip's gan.sampling.Sampled."""
     from gan.sampling import sample_code
 
-    return sample_code(clip.code, clip.duration_s, clip.seed, clip.model, clip.loop, clip.look_at)
+    return sample_code(clip.code, clip.duration_s, clip.seed, clip.model, clip.loop, clip.direction)
 
 
 def _check_motion(motion: Motion) -> None:
