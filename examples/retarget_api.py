@@ -5,18 +5,10 @@ Usage: python examples/retarget_api.py TRACK.csv CHARACTER.glb OUT.glb [LeftEye=
 """
 
 import sys
-from pathlib import Path
 
-from gazeexport.animation.animate import bake
-from gazeexport.core.atomic import write_files
-from gazeexport.core.track import read_track_csv
-from gazeexport.retarget.avatar import avatar_files, load_avatar
-from gazeexport.retarget.mapping import parse_maps
+import gazeexport
 
 track_csv, character, output, *maps = sys.argv[1:]
-avatar = load_avatar(Path(character), profile="auto", maps=parse_maps(maps))
-print("\n".join(avatar.character.report))  # what was found and mapped, and what could not be animated
-behaviour = bake(read_track_csv(Path(track_csv)), fps=60.0)  # gaze angles, lid closure and pupil per frame
-files = avatar_files(avatar, behaviour, Path(output), focus_m=1.5)
-for path in write_files(files, base=Path(output).parent, inputs=(Path(track_csv), *avatar.input_files())):
-    print(f"wrote {path}")
+track = gazeexport.read_track(track_csv)
+# log=print shows what was found and mapped, what could not be animated, and each file written
+gazeexport.write(track, output, rig=character, maps=maps, fps=60.0, focus_m=1.5, log=print)

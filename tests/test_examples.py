@@ -3,6 +3,7 @@
 import subprocess
 import sys
 
+from gazeexport.cli import main
 from gazeexport.core.track import read_track_csv
 from gazeexport.validate import validate_file
 from helpers.tools import REPO
@@ -54,6 +55,20 @@ def test_sample_api_example(tmp_path):
     )
     assert result.returncode == 0, result.stderr
     assert validate_file(tmp_path / "clip.glb").count("error") == 0
+    (tmp_path / "cli").mkdir()  # the same file name: the name is the animation's
+    command = [
+        "sample",
+        "--ocean",
+        "MMHMM",
+        "--duration",
+        "10s",
+        "--seed",
+        "0",
+        "-o",
+        str(tmp_path / "cli" / "clip.glb"),
+    ]
+    assert main(command) == 0
+    assert (tmp_path / "clip.glb").read_bytes() == (tmp_path / "cli" / "clip.glb").read_bytes()  # sample's bytes
 
 
 def test_retarget_api_example(tmp_path):

@@ -10,7 +10,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("gazeexport", "gan", "rigs")
 LAYERS = {  # layer -> module prefixes (the longest matching prefix decides)
-    "core": ("gazeexport", "gazeexport.core"),
+    "core": ("gazeexport.core",),
     "formats": ("gazeexport.formats",),
     # the learning side, in layers of its own: data, what both model families share, the two families
     # (neither imports the other), the root files that load either kind, the evaluation that measures them
@@ -29,7 +29,8 @@ LAYERS = {  # layer -> module prefixes (the longest matching prefix decides)
     ),
     "jobs": ("gazeexport.jobs",),
     "view": ("gazeexport.view",),
-    "cli": ("gazeexport.cli", "gazeexport.__main__"),
+    # the top: the commands, and the package itself (its version and the Python API it re-exports)
+    "cli": ("gazeexport", "gazeexport.cli", "gazeexport.__main__", "gazeexport.api"),
 }
 MODELS = {"gan.data", "gan.common", "gan.paper", "gan.events", "gan", "gan.evaluation"}  # the learning side
 MAY_IMPORT = {  # layer -> the layers its modules may import (its own included)

@@ -131,6 +131,26 @@ def export(source: Recording, character: CharacterChoice, outputs: Outputs, moti
         label = f"p{source.participant:02d}"
     else:
         label = source.csv.stem
+    return _write_checked(character, outputs, motion, label, lambda: _read(source, log), _track_files(source), log)
+
+
+def write_track(track: GazeTrack, character: CharacterChoice, outputs: Outputs, motion: Motion, log: Log) -> list[Path]:
+    """Write a track already in memory as animation files (as ``export`` does a file's); the paths written."""
+    _check_motion(motion)
+    return _write_checked(character, outputs, motion, "track", lambda: track, (), log)
+
+
+def _write_checked(
+    character: CharacterChoice,
+    outputs: Outputs,
+    motion: Motion,
+    label: str,
+    read: Callable[[], GazeTrack],
+    track_inputs: tuple[Path, ...],
+    log: Log,
+) -> list[Path]:
+    """Check the outputs against the character and every input (``track_inputs`` and the character's files),
+    then ``read()`` the track and write it."""
     _check_outputs(character, outputs)
     rig = _load_rig(character, log)
     paths = _paths(rig, character, outputs, label, EXPORT_DEFAULTS)
@@ -138,9 +158,9 @@ def export(source: Recording, character: CharacterChoice, outputs: Outputs, moti
         raise InputError(
             f"--anim-only writes USD layers only (.usda, .usdc, .usdz), not .{min(set(paths) - ANIM_ONLY)}"
         )
-    inputs = (*_track_files(source), *_character_files(rig, character))
+    inputs = (*track_inputs, *_character_files(rig, character))
     check_writable(_written(paths), outputs.force, inputs=inputs)
-    return _write(rig, paths, _read(source, log), motion, outputs, inputs, log)
+    return _write(rig, paths, read(), motion, outputs, inputs, log)
 
 
 def sample(clip: Clip, character: CharacterChoice, outputs: Outputs, motion: Motion, log: Log) -> list[Path]:
