@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 from gazeexport.core.errors import InputError
 from gazeexport.core.rig import Rig
 
@@ -16,6 +18,19 @@ def load_rig(name: str) -> Rig:
         return BUILT_IN[name]()
     except KeyError:
         raise InputError(f"unknown rig {name!r}; known rigs: {', '.join(BUILT_IN)}") from None
+
+
+@functools.cache
+def shared_rig(name: str) -> Rig:
+    """The rig called ``name`` as ``load_rig`` builds it, built once per process and shared by every caller
+    (a batch worker's clips, the page's): its arrays are read-only. InputError as ``load_rig``."""
+    rig = load_rig(name)
+    for mesh in rig.meshes:
+        for primitive in mesh.primitives:
+            arrays = (primitive.positions, primitive.normals, primitive.indices, primitive.joint)
+            for array in (*arrays, *primitive.targets.values()):
+                array.setflags(write=False)
+    return rig
 
 
 def describe() -> list[str]:

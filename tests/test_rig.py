@@ -24,6 +24,20 @@ def test_rig_is_deterministic(rig):
             np.testing.assert_array_equal(pa.indices, pb.indices)
 
 
+def test_shared_rig_is_built_once_read_only_and_equal_to_a_fresh_one(rig):
+    from rigs import shared_rig
+
+    shared = shared_rig("reference")
+    assert shared_rig("reference") is shared
+    for a, b in zip(rig.meshes, shared.meshes):
+        for pa, pb in zip(a.primitives, b.primitives):
+            np.testing.assert_array_equal(pa.positions, pb.positions)
+            assert not pb.positions.flags.writeable and not pb.indices.flags.writeable
+            assert all(not offsets.flags.writeable for offsets in pb.targets.values())
+    with pytest.raises(ValueError):
+        shared.meshes[0].primitives[0].positions[0] = 0.0
+
+
 def test_structure(rig):
     assert [j.name for j in rig.joints] == ["Head", "LeftEye", "RightEye"]
     assert rig.joint_position("LeftEye")[0] > 0 > rig.joint_position("RightEye")[0]  # +X is the character's left

@@ -207,8 +207,8 @@ def check_character(character: CharacterChoice, log: Log) -> None:
 
 
 def _load_rig(character: CharacterChoice, log: Log):
-    """A built-in Rig, or the user's character file mapped by its profile (an Avatar; the
-    mapping is logged)."""
+    """A built-in Rig (rigs.shared_rig: built once per process, read-only), or the user's character file
+    mapped by its profile (an Avatar; the mapping is logged)."""
     if character.is_file:
         from gazeexport.retarget.avatar import load_avatar
         from gazeexport.retarget.mapping import parse_maps
@@ -226,7 +226,7 @@ def _load_rig(character: CharacterChoice, log: Log):
         )
     import rigs
 
-    return rigs.load_rig(character.rig)
+    return rigs.shared_rig(character.rig)
 
 
 def planned_paths(clip: Clip, character: CharacterChoice, outputs: Outputs) -> dict[str, Path]:
