@@ -1,0 +1,34 @@
+"""House rules the code keeps: no function or method outside tests/ runs over MAX_FUNCTION_LINES lines."""
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+FOLDERS = ("gazeexport", "gan", "rigs", "benchmarks", "examples")
+MAX_FUNCTION_LINES = 60
+
+
+def long_functions(root: Path, limit: int = MAX_FUNCTION_LINES) -> list[str]:
+    """'LINES PATH:LINE NAME' for every function (nested ones and methods too) in the Python files under
+    ``root``'s FOLDERS whose definition, from its ``def`` line to its last line, spans over ``limit`` lines."""
+    found = []
+    for folder in FOLDERS:
+        for path in sorted((root / folder).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+                if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                    lines = node.end_lineno - node.lineno + 1
+                    if lines > limit:
+                        found.append(f"{lines} {path.relative_to(root)}:{node.lineno} {node.name}")
+    return found
+
+
+def test_no_function_outside_tests_is_over_the_limit():
+    assert long_functions(ROOT) == []
+
+
+def test_the_check_finds_a_long_method_and_passes_one_at_the_limit(tmp_path):
+    (tmp_path / "gan").mkdir()
+    fits = "def fits():\n" + "".join(f"    x{k} = {k}\n" for k in range(MAX_FUNCTION_LINES - 1))
+    over = "class C:\n    def over(self):\n" + "".join(f"        x{k} = {k}\n" for k in range(MAX_FUNCTION_LINES))
+    (tmp_path / "gan" / "module.py").write_text(fits + "\n\n" + over)
+    assert long_functions(tmp_path) == [f"{MAX_FUNCTION_LINES + 1} gan/module.py:{MAX_FUNCTION_LINES + 4} over"]
