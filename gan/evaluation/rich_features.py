@@ -123,9 +123,27 @@ def _quantiles(values: np.ndarray, q) -> list[float]:
 
 def _one(frames: np.ndarray) -> list[float]:
     """The NAMES of one (T, 4) window in the animation view."""
-    count = len(frames)
-    x, y, pupil = frames[:, 0], frames[:, 1], frames[:, 2]
     closed = frames[:, 3] > 0.5
+    x, y, pupil = frames[:, 0], frames[:, 1], frames[:, 2]
+    return [*_position(frames), *_gaze_motion(x, y, closed), *_pupil(pupil, closed), *_blinks(x, y, closed)]
+
+
+def _position(frames: np.ndarray) -> list[float]:
+    """mean_x .. border: where the gaze is and how widely it ranges over the (T, 4) window."""
+    x, y = frames[:, 0], frames[:, 1]
+    return [
+        x.mean(),
+        y.mean(),
+        x.std(),
+        y.std(),
+        float(np.any((frames[:, :2] < BORDER) | (frames[:, :2] > 1 - BORDER), axis=1).mean()),
+    ]
+
+
+def _gaze_motion(x: np.ndarray, y: np.ndarray, closed: np.ndarray) -> list[float]:
+    """step_p25 .. the gaze bands: the gaze's steps, saccades, fixations and spectrum, over the steps clear of
+    the (T,) ``closed`` frames (module docstring)."""
+    count = len(x)
     near = closed.copy()
     near[1:] |= closed[:-1]
     near[:-1] |= closed[1:]
@@ -147,28 +165,7 @@ def _one(frames: np.ndarray) -> list[float]:
         in_fixation[max(start - 1, 0) : end + 1] = False
     accel = np.hypot(np.diff(dx), np.diff(dy))[clear[1:] & clear[:-1]]
     velocity = np.stack([dx, dy])[:, clear]
-    rate_lag, accel_lag = int(PUPIL_RATE_S * RATE_HZ), int(PUPIL_ACCEL_S * RATE_HZ)
-    away = ~_near(closed, 1)
-    speed = _lagged(pupil, rate_lag, away) / PUPIL_RATE_S
-    slope = (pupil[accel_lag:] - pupil[:-accel_lag]) / PUPIL_ACCEL_S
-    slope_clear = _span_clear(away, accel_lag)
-    pupil_accel = np.abs(slope[accel_lag:] - slope[:-accel_lag])[slope_clear[accel_lag:] & slope_clear[:-accel_lag]]
-    pupil_accel /= PUPIL_ACCEL_S
-    starts, ends = runs(closed)
-    whole = (starts > 0) & (ends < count)
-    durations = (ends - starts)[whole] / RATE_HZ
-    onsets = starts[starts > 0]
-    intervals = np.diff(onsets) / RATE_HZ
-    shifts = [np.hypot(x[e] - x[s - 1], y[e] - y[s - 1]) for s, e in zip(starts, ends) if s > 0 and e < count]
-    lag_corr = []
-    for lag in PUPIL_LAGS_S:
-        lag_corr.append(_autocorrelation(pupil, int(lag * RATE_HZ)))
     return [
-        x.mean(),
-        y.mean(),
-        x.std(),
-        y.std(),
-        float(np.any((frames[:, :2] < BORDER) | (frames[:, :2] > 1 - BORDER), axis=1).mean()),
         *_quantiles(step[clear], STEP_QUANTILES),
         *_quantiles(step[in_fixation], (25, 50)),
         *_quantiles(accel, (90,)),
@@ -180,14 +177,42 @@ def _one(frames: np.ndarray) -> list[float]:
         float(np.max(gaps)) if gaps else count / RATE_HZ,
         _autocorrelation(velocity.ravel(), 1) if velocity.size > 2 else 0.0,
         *_band_shares(np.stack([dx, dy]), GAZE_BANDS),
+    ]
+
+
+def _pupil(pupil: np.ndarray, closed: np.ndarray) -> list[float]:
+    """pupil_mean .. the pupil bands: the (T,) pupil's level, speed, acceleration, pulses, autocorrelation
+    and spectrum, speeds and pulses away from the ``closed`` frames (module docstring)."""
+    rate_lag, accel_lag = int(PUPIL_RATE_S * RATE_HZ), int(PUPIL_ACCEL_S * RATE_HZ)
+    away = ~_near(closed, 1)
+    speed = _lagged(pupil, rate_lag, away) / PUPIL_RATE_S
+    slope = (pupil[accel_lag:] - pupil[:-accel_lag]) / PUPIL_ACCEL_S
+    slope_clear = _span_clear(away, accel_lag)
+    pupil_accel = np.abs(slope[accel_lag:] - slope[:-accel_lag])[slope_clear[accel_lag:] & slope_clear[:-accel_lag]]
+    pupil_accel /= PUPIL_ACCEL_S
+    return [
         pupil.mean(),
         pupil.std(),
         float(pupil.max() - pupil.min()),
         *_quantiles(speed, PUPIL_SPEED_QUANTILES),
         *_quantiles(pupil_accel, (90,)),
         float(pulses(pupil, ~_near(closed, int(PULSE_S * RATE_HZ)))),
-        *lag_corr,
+        *(_autocorrelation(pupil, int(lag * RATE_HZ)) for lag in PUPIL_LAGS_S),
         *_band_shares(pupil, PUPIL_BANDS),
+    ]
+
+
+def _blinks(x: np.ndarray, y: np.ndarray, closed: np.ndarray) -> list[float]:
+    """blinks .. blink_gaze_shift: the runs of ``closed`` frames, their lengths (runs cut by the window's
+    edges left out), the shortest interval between onsets and the gaze's shift across each blink."""
+    count = len(closed)
+    starts, ends = runs(closed)
+    whole = (starts > 0) & (ends < count)
+    durations = (ends - starts)[whole] / RATE_HZ
+    onsets = starts[starts > 0]
+    intervals = np.diff(onsets) / RATE_HZ
+    shifts = [np.hypot(x[e] - x[s - 1], y[e] - y[s - 1]) for s, e in zip(starts, ends) if s > 0 and e < count]
+    return [
         float(len(starts)),
         float(closed.mean()),
         float(durations.mean()) if len(durations) else 0.0,
