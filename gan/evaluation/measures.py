@@ -122,36 +122,49 @@ def protocol(
         for s in sets.values():
             for h, probabilities in classifier.predict(s.windows).items():
                 synthetic_p[s.name][h].append(probabilities)
-    result = {
+    return {
         "classifiers": len(splits),
         "train_windows": [len(train) for train, _ in splits],
         "test_participants": [np.unique(owners[test]).tolist() for _, test in splits],
-        "real": {},
-        "synthetic": {},
+        "real": _real_scores(real_p, real_t, majority),
+        "synthetic": {
+            s.name: _synthetic_scores(synthetic_p[s.name], targets(s.bins, joint_classes), len(splits), len(s.windows))
+            for s in sets.values()
+        },
     }
+
+
+def _real_scores(predicted: dict, truth: dict, majority: dict) -> dict:
+    """Per head: the inception score, accuracy, majority-class accuracy and chance of the real test windows, from
+    each classifier's predicted probabilities, true classes (-1: none) and majority guesses (lists, by head)."""
+    scores = {}
     for h in HEADS:
-        p, t, m = (np.concatenate(parts[h]) for parts in (real_p, real_t, majority))
+        p, t, m = (np.concatenate(parts[h]) for parts in (predicted, truth, majority))
         ok = t >= 0
-        result["real"][h] = {
+        scores[h] = {
             "inception_score": inception_score(p),
             "accuracy": accuracy(p[ok], t[ok]),
             "majority": float(np.mean(m[ok] == t[ok])),
             "chance": 1 / p.shape[1],
             "windows": len(p),
         }
-    for s in sets.values():
-        wanted = targets(s.bins, joint_classes)
-        result["synthetic"][s.name] = {}
-        for h in HEADS:
-            p, t = np.concatenate(synthetic_p[s.name][h]), np.tile(wanted[h], len(splits))
-            ok = t >= 0
-            result["synthetic"][s.name][h] = {
-                "inception_score": inception_score(p),
-                "accuracy": accuracy(p[ok], t[ok]) if ok.any() else None,
-                "scored": int(ok.sum() // len(splits)),
-                "windows": len(s.windows),
-            }
-    return result
+    return scores
+
+
+def _synthetic_scores(predicted: dict, wanted: dict, classifiers: int, windows: int) -> dict:
+    """Per head: the inception score and accuracy on the requested class (``wanted``: -1 where none was
+    requested; None when none was) of a synthetic set's ``windows``, each scored by every classifier."""
+    scores = {}
+    for h in HEADS:
+        p, t = np.concatenate(predicted[h]), np.tile(wanted[h], classifiers)
+        ok = t >= 0
+        scores[h] = {
+            "inception_score": inception_score(p),
+            "accuracy": accuracy(p[ok], t[ok]) if ok.any() else None,
+            "scored": int(ok.sum() // classifiers),
+            "windows": windows,
+        }
+    return scores
 
 
 def events(real: np.ndarray, sets: dict[str, SyntheticSet], progress: bool) -> dict:

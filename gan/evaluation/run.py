@@ -98,20 +98,10 @@ def evaluate(
         )
     folds = min(config.folds, len(participants))
     log(f"{len(real)} real windows from {len(participants)} participants; models: {', '.join(models)}")
-
     fitted = baseline.fit(recordings, real)
     sets = _synthetic(models, fitted, bins, config, progress)
     joint_classes = np.unique(labels_for(bins, JOINT))
-    splits = {
-        "paper": [random_split(len(real), config.test_fraction, config.seed)],
-        "participant-disjoint": participant_folds(owners, folds, config.seed),
-    }
-    protocols = {
-        name: measures.protocol(
-            name, chosen, real, bins, owners, joint_classes, sets, config.epochs, config.seed, progress
-        )
-        for name, chosen in splits.items()
-    }
+    protocols = _protocols(real, bins, owners, joint_classes, sets, config, folds, progress)
     log("detecting events (raw and filtered)")
     events = measures.events(real, sets, progress)
     metrics = {
@@ -131,13 +121,54 @@ def evaluate(
         "baseline": fitted.summary(),
         "paper": targets.PAPER,
         "protocols": protocols,
+    } | _measured(real, bins, sets, events, config)
+    log("realism in the animation view")
+    return _report_files(metrics, recordings, real, bins, owners, sets, events, models, others or {}, config, started)
+
+
+def _protocols(
+    real, bins, owners, joint_classes, sets: dict[str, SyntheticSet], config: EvalConfig, folds: int, progress: bool
+) -> dict[str, dict]:
+    """measures.protocol's scores under the paper's random split and under ``folds`` participant-disjoint
+    folds, by protocol name."""
+    splits = {
+        "paper": [random_split(len(real), config.test_fraction, config.seed)],
+        "participant-disjoint": participant_folds(owners, folds, config.seed),
+    }
+    return {
+        name: measures.protocol(
+            name, chosen, real, bins, owners, joint_classes, sets, config.epochs, config.seed, progress
+        )
+        for name, chosen in splits.items()
+    }
+
+
+def _measured(real, bins, sets: dict[str, SyntheticSet], events: dict, config: EvalConfig) -> dict:
+    """The metrics of the measures beside the classifier's: blink rates, spread, mean-curve movement, event
+    distributions."""
+    return {
         "blink_rates": measures.blink_rates(real, bins, sets),
         "spread": measures.spread(real, bins, sets),
         "mean_curve_movement": measures.curve_movement(real, bins, sets, config.windows, config.seed),
         "distributions": measures.distributions(events, bins, sets),
     }
-    log("realism in the animation view")
-    others = others or {}
+
+
+def _report_files(
+    metrics: dict,
+    recordings,
+    real,
+    bins,
+    owners,
+    sets: dict[str, SyntheticSet],
+    events: dict,
+    models: dict[str, Model],
+    others: dict[str, Model],
+    config: EvalConfig,
+    started: float,
+) -> dict[str, bytes]:
+    """Complete ``metrics`` with the realism comparison, the targets and the wall time since ``started`` (a
+    time.perf_counter()), and make the report folder's files from them."""
     sources = _realism_sources(bins, sets, models, others, config)
     well_tracked = realism_report.well_tracked_reference(recordings)
     metrics["realism"] = realism_report.compare(real, bins, owners, sources, config.seed, well_tracked=well_tracked)
