@@ -143,15 +143,36 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def markdown(result: dict) -> list[str]:
-    """The comparison as markdown tables."""
+    """The comparison as markdown tables: the realism measures, the two-sample tests, the event distances, the
+    main sequence and the per-bin summary, then the targets."""
     names = list(result["realism"])
-    sources = names[1:]
     lines = _table(
         ["measure", *names],
         [[label, *(f"{result['realism'][n][key]:.4g}" for n in names)] for key, label in REALISM_ROWS.items()],
     )
-    references = list(result["two_sample"])
+    lines += _two_sample_table(result, names[1:])
+    lines += _event_table(result, names[1:])
     lines += _table(
+        ["source", "saccades", "slope (ms/deg)", "intercept (ms)", "median peak speed, saccades > 10 deg (deg/s)"],
+        [
+            [
+                n,
+                str(m["saccades"]),
+                f"{m['slope_ms_per_deg']:.2f}",
+                f"{m['intercept_ms']:.1f}",
+                f"{m['peak_speed_deg_s']:.0f}",
+            ]
+            for n, m in result["main_sequence"].items()
+        ],
+    )
+    lines += _per_bin_table(result["per_bin"])
+    return lines + [f"Targets: {TARGETS}.", ""]
+
+
+def _two_sample_table(result: dict, sources: list[str]) -> list[str]:
+    """The boosted two-sample accuracy of each source against each reference, and the real-vs-real control."""
+    references = list(result["two_sample"])
+    return _table(
         ["boosted two-sample accuracy (0.5: indistinguishable)", *(f"vs {r}" for r in references)],
         [[n, *(f"{result['two_sample'][r][n]:.3f}" for r in references)] for n in sources]
         + [
@@ -161,6 +182,11 @@ def markdown(result: dict) -> list[str]:
             ]
         ],
     )
+
+
+def _event_table(result: dict, sources: list[str]) -> list[str]:
+    """Each event measure's median W1 for the real floor, each model of ``sources`` (with its cells closer to
+    real than the baseline's) and the baseline, and the models' totals of closer cells."""
     closer = result.get("closer_than_baseline", {})
     models = [n for n in sources if n in closer]
     header = [
@@ -180,21 +206,12 @@ def markdown(result: dict) -> list[str]:
     ]
     totals = [f"{sum(closer[n].values())} of 60" for n in models]
     rows.append(["cells closer to real than the baseline", "", *totals, ""])
-    lines += _table(header, rows)
-    lines += _table(
-        ["source", "saccades", "slope (ms/deg)", "intercept (ms)", "median peak speed, saccades > 10 deg (deg/s)"],
-        [
-            [
-                n,
-                str(m["saccades"]),
-                f"{m['slope_ms_per_deg']:.2f}",
-                f"{m['intercept_ms']:.1f}",
-                f"{m['peak_speed_deg_s']:.0f}",
-            ]
-            for n, m in result["main_sequence"].items()
-        ],
-    )
-    lines += _table(
+    return _table(header, rows)
+
+
+def _per_bin_table(per_bin: dict) -> list[str]:
+    """Each source's largest deviations from the real data over the trait bins, and its blink-rate ratios."""
+    return _table(
         [
             "source",
             "trait bins",
@@ -212,7 +229,6 @@ def markdown(result: dict) -> list[str]:
                 f"{p['max_dev_mean_pupil_mm']:.3f}",
                 f"{p['blink_ratio_min']:.2f}-{p['blink_ratio_max']:.2f}",
             ]
-            for n, p in result["per_bin"].items()
+            for n, p in per_bin.items()
         ],
     )
-    return lines + [f"Targets: {TARGETS}.", ""]

@@ -210,8 +210,33 @@ def _verdicts(targets: dict) -> list[str]:
 
 def markdown(metrics: dict) -> str:
     """report.md: setup, both protocols' tables, blink rates, distributions, targets, figures."""
+    lines = _setup(metrics)
+    for protocol in PROTOCOLS:
+        lines += [f"## Protocol: {protocol}", ""] + protocol_table(metrics["protocols"][protocol]) + [""]
+    lines += ["## Blink rate per trait and bin", ""] + blink_table(metrics["blink_rates"]) + [""]
+    lines += _collapse_sections(metrics)
+    lines += ["## Distributions (event detector: gan.data.saccades; raw windows, and after the animation's filter)", ""]
+    lines += distribution_summary(metrics["distributions"], metrics["targets"]["distributions"]) + [""]
+    lines += distribution_detail(metrics["distributions"])
+    lines += [
+        "## Realism in the animation view (gan.evaluation.realism)",
+        "",
+        (
+            "What a viewer sees: a 5-frame median on gaze and pupil and a 150 ms mean on the pupil, alike for every "
+            "source; joint models with the real windows' codes, the baseline given random real windows' bins."
+        ),
+        "",
+    ]
+    lines += realism_report.markdown(metrics["realism"])
+    lines += ["## Targets", ""] + _verdicts(metrics["targets"]) + [""]
+    lines += ["## Figures", ""] + [f"![{name}]({name})" for name in FIGURES] + [""]
+    return "\n".join(lines)
+
+
+def _setup(metrics: dict) -> list[str]:
+    """The report's title and its first paragraphs: the data, models, synthetic sets and run, and the protocols."""
     config, data = metrics["config"], metrics["data"]
-    lines = [
+    return [
         "# Evaluation report",
         "",
         f"Data: {data['windows']} windows (300 frames, 5 s, every 60 frames, blink-aware filter) from "
@@ -230,10 +255,11 @@ def markdown(metrics: dict) -> str:
         ),
         "",
     ]
-    for protocol in PROTOCOLS:
-        lines += [f"## Protocol: {protocol}", ""] + protocol_table(metrics["protocols"][protocol]) + [""]
-    lines += ["## Blink rate per trait and bin", ""] + blink_table(metrics["blink_rates"]) + [""]
-    lines += [
+
+
+def _collapse_sections(metrics: dict) -> list[str]:
+    """The two mode-collapse sections: the spread between windows and the mean-curve movement, each a table."""
+    lines = [
         "## Spread between windows (mode collapse)",
         "",
         (
@@ -251,9 +277,9 @@ def markdown(metrics: dict) -> str:
         "## Shared trajectory (mean-curve movement)",
         "",
         (
-            f"Standard deviation over the frames of the mean over at most {config['windows']} windows of a trait "
-            "bin (real windows drawn at random), averaged over the 15 bins: real windows start at arbitrary times, "
-            "so their mean curve is flat up to sampling noise; windows that share one trajectory move it."
+            f"Standard deviation over the frames of the mean over at most {metrics['config']['windows']} windows of a "
+            "trait bin (real windows drawn at random), averaged over the 15 bins: real windows start at arbitrary "
+            "times, so their mean curve is flat up to sampling noise; windows that share one trajectory move it."
         ),
         "",
     ]
@@ -261,19 +287,4 @@ def markdown(metrics: dict) -> str:
         ["source", "x", "y", "pupil (mm)"],
         [[source] + [_f(v, 4) for v in values] for source, values in metrics["mean_curve_movement"].items()],
     ) + [""]
-    lines += ["## Distributions (event detector: gan.data.saccades; raw windows, and after the animation's filter)", ""]
-    lines += distribution_summary(metrics["distributions"], metrics["targets"]["distributions"]) + [""]
-    lines += distribution_detail(metrics["distributions"])
-    lines += [
-        "## Realism in the animation view (gan.evaluation.realism)",
-        "",
-        (
-            "What a viewer sees: a 5-frame median on gaze and pupil and a 150 ms mean on the pupil, alike for every "
-            "source; joint models with the real windows' codes, the baseline given random real windows' bins."
-        ),
-        "",
-    ]
-    lines += realism_report.markdown(metrics["realism"])
-    lines += ["## Targets", ""] + _verdicts(metrics["targets"]) + [""]
-    lines += ["## Figures", ""] + [f"![{name}]({name})" for name in FIGURES] + [""]
-    return "\n".join(lines)
+    return lines
