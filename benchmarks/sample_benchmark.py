@@ -49,6 +49,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
+    end_to_end(args.repeats)
+    sample_hour()
+    torch_s, _ = fresh_process([sys.executable, "-c", "import torch"], args.repeats)
+    bare_s, _ = fresh_process([sys.executable, "-c", "pass"], args.repeats)
+    print(f"import torch in a fresh process: {torch_s - bare_s:.2f} s (over a bare interpreter's {bare_s:.2f} s)")
+    paper_windows()
+
+
+def end_to_end(repeats: int) -> None:
+    """Print each shipped set's `gazeexport sample` of 60 s (glb, usda, csv) in fresh processes: the median
+    wall time and the largest peak RSS of ``repeats``."""
     folder = Path(tempfile.mkdtemp(prefix="gazeexport-sample-"))
     cli = str(Path(sys.executable).with_name("gazeexport"))
     for name in SHIPPED_SETS:
@@ -68,12 +79,16 @@ def main() -> None:
                 "glb,usda,csv",
                 "--force",
             ],
-            args.repeats,
+            repeats,
         )
         print(
             f"gazeexport sample --ocean HMLHL --duration 60s --model {name} (glb, usda, csv): {seconds:.2f} s, "
-            f"peak RSS {peak:.0f} MiB (time: median of {args.repeats}; peak RSS: the largest)"
+            f"peak RSS {peak:.0f} MiB (time: median of {repeats}; peak RSS: the largest)"
         )
+
+
+def sample_hour() -> None:
+    """Print the time and traced peak memory of sampling 1 hour with each shipped set's joint model (numpy)."""
     for name, folder_of_set in SHIPPED_SETS.items():
         model = load_model(folder_of_set / "joint")
         start = time.perf_counter()
@@ -88,10 +103,9 @@ def main() -> None:
             f"peak memory {peak_mib:.0f} MiB traced (numpy arrays included)"
         )
 
-    torch_s, _ = fresh_process([sys.executable, "-c", "import torch"], args.repeats)
-    bare_s, _ = fresh_process([sys.executable, "-c", "pass"], args.repeats)
-    print(f"import torch in a fresh process: {torch_s - bare_s:.2f} s (over a bare interpreter's {bare_s:.2f} s)")
 
+def paper_windows() -> None:
+    """Print the time of 1000 paper-generator windows through numpy, and through torch when it is installed."""
     model = load_model(SHIPPED_SETS["paper"] / "joint")
     noise = np.random.default_rng(0).standard_normal((1000, 100)).astype(np.float32)
     labels = np.full(1000, 140)

@@ -115,7 +115,20 @@ def main() -> None:
     args = parser.parse_args()
     sources = args.source or list(SHIPPED_SETS.items())
     started = time.perf_counter()
-    recordings, _ = load_recordings(args.data)
+    references, sets = window_sets(args.data, sources, args.seed, not args.no_played)
+    features = {name: rich_features.features(windows.frames) for name, windows in sets.items()}
+    print(f"\nsampled and measured in {time.perf_counter() - started:.0f} s\n")
+    print_medians(features)
+    cnn_sets = args.cnn or [f"{sources[0][0]}{'' if args.no_played else ' played'}"]
+    importances = print_two_sample(references, sets, features, cnn_sets, args.seed)
+    print_importances(importances, references, features)
+    print(f"\ntotal {time.perf_counter() - started:.0f} s")
+
+
+def window_sets(data: Path, sources, seed: int, with_played: bool) -> tuple[dict, dict]:
+    """(the two real references by name, every set by name: the references, then each source's synthetic
+    sets), each a two_sample.Windows; prints each reference's size."""
+    recordings, _ = load_recordings(data)
     references = {}
     for name, rule in (("well-tracked", WELL_TRACKED), ("bridged", None)):
         frames, bins, owners = make_windows(
@@ -127,13 +140,13 @@ def main() -> None:
         print(f"{name}: {len(frames)} windows of 5 s from {len(np.unique(owners))} participants")
     sets = dict(references)
     for name, folder in sources:
-        for suffix, windows in synthetic(
-            load_model(folder / "joint"), all_owners, all_bins, args.seed, not args.no_played
-        ).items():
+        for suffix, windows in synthetic(load_model(folder / "joint"), all_owners, all_bins, seed, with_played).items():
             sets[name + suffix] = windows
-    features = {name: rich_features.features(windows.frames) for name, windows in sets.items()}
-    print(f"\nsampled and measured in {time.perf_counter() - started:.0f} s\n")
+    return references, sets
 
+
+def print_medians(features: dict[str, np.ndarray]) -> None:
+    """The medians table: every set's TABLE medians, pupil pulses and blinks per minute."""
     stats = {name: medians(f) for name, f in features.items()}
     columns = [*rich_features.TABLE, "pupil_pulses_per_min", "blinks_per_min"]
     print("| set | " + " | ".join(columns) + " |")
@@ -141,22 +154,31 @@ def main() -> None:
     for name, values in stats.items():
         print(f"| {name} | " + " | ".join(f"{values[c]:.4g}" for c in columns) + " |")
 
-    cnn_sets = args.cnn or [f"{sources[0][0]}{'' if args.no_played else ' played'}"]
+
+def print_two_sample(references: dict, sets: dict, features: dict, cnn_sets: list[str], seed: int) -> dict:
+    """The two-sample table: per reference, its control (two halves of its participants) and every other set,
+    boosted (and CNN for ``cnn_sets``); the boosted tests' feature importances by (reference, set)."""
     print("\n| reference | set | boosted | CNN |\n| --- | --- | --- | --- |")
     importances = {}
     for ref_name, reference in references.items():
-        first, second = two_sample.halves(reference, args.seed)
+        first, second = two_sample.halves(reference, seed)
         halves_features = (rich_features.features(first.frames), rich_features.features(second.frames))
-        control = two_sample.boosted(first, second, args.seed, features=halves_features).accuracy
-        control_cnn = two_sample.cnn(first, second, args.seed)
+        control = two_sample.boosted(first, second, seed, features=halves_features).accuracy
+        control_cnn = two_sample.cnn(first, second, seed)
         print(f"| {ref_name} | control: two halves of the participants | {control:.3f} | {control_cnn:.3f} |")
         for name, windows in sets.items():
             if name in references and name <= ref_name:
                 continue
-            result = two_sample.boosted(reference, windows, args.seed, features=(features[ref_name], features[name]))
+            result = two_sample.boosted(reference, windows, seed, features=(features[ref_name], features[name]))
             importances[ref_name, name] = result.importance
-            network = f"{two_sample.cnn(reference, windows, args.seed):.3f}" if name in cnn_sets else "–"
+            network = f"{two_sample.cnn(reference, windows, seed):.3f}" if name in cnn_sets else "–"
             print(f"| {ref_name} | {name} | {result.accuracy:.3f} | {network} |")
+    return importances
+
+
+def print_importances(importances: dict, references: dict, features: dict) -> None:
+    """For each synthetic set against each reference: the ten features whose shuffling lost the most accuracy,
+    with their real and synthetic medians."""
     for (ref_name, name), importance in importances.items():
         if name in references:
             continue
@@ -167,7 +189,6 @@ def main() -> None:
             k = rich_features.NAMES.index(feature)
             real, made = np.median(features[ref_name][:, k]), np.median(features[name][:, k])
             print(f"| {feature} | {lost:.3f} | {real:.4g} | {made:.4g} |")
-    print(f"\ntotal {time.perf_counter() - started:.0f} s")
 
 
 if __name__ == "__main__":
