@@ -25,7 +25,7 @@ from gazeexport.core.filter import filter_gaze
 from gazeexport.core.gaze import angles_to_directions, converge, device_to_angles, look_rotations
 from gazeexport.core.limits import MAX_FOCUS_M, MAX_FPS, MIN_FOCUS_M, MIN_FPS
 from gazeexport.core.rates import ANIMATION_FPS
-from gazeexport.core.rig import EYE_JOINTS, EYE_SIDES, Rig
+from gazeexport.core.rig import EYE_JOINTS, EYE_SIDES, HEAD_JOINT, Rig
 from gazeexport.core.track import GazeTrack
 
 
@@ -41,7 +41,8 @@ class Behaviour:
 
     ``times`` (N,) s at k / fps; ``yaw``, ``pitch`` (N,) degrees of the head-space gaze
     (gazeexport.core.gaze conventions), filtered unless asked not to; ``closure`` (N,) lid closure
-    0..1 from gazeexport.core.blink; ``pupil_mm`` (N,) pupil diameter.
+    0..1 from gazeexport.core.blink; ``pupil_mm`` (N,) pupil diameter; ``head_yaw``, ``head_pitch`` (N,)
+    degrees of the head's turn from rest (the gaze is then relative to the turned head), or None.
     """
 
     fps: float
@@ -50,6 +51,8 @@ class Behaviour:
     pitch: np.ndarray
     closure: np.ndarray
     pupil_mm: np.ndarray
+    head_yaw: np.ndarray | None = None
+    head_pitch: np.ndarray | None = None
 
     def directions(self) -> np.ndarray:
         """(N, 3) unit gaze directions in head space (+X left, +Y up, +Z forward)."""
@@ -67,7 +70,12 @@ def bake(track: GazeTrack, fps: float = ANIMATION_FPS, smooth: bool = True) -> B
     if smooth:
         yaw, pitch = filter_gaze(yaw, pitch, fps)
     closure = eyelid_weights(blink_runs(track.time - start, track.blink), times)
-    return Behaviour(fps, times, yaw, pitch, closure, np.interp(times + start, track.time, track.pupil_mm))
+    head = (None, None)
+    if track.has_head:
+        head = tuple(
+            np.interp(times + start, track.time, angles) for angles in (track.head_yaw_deg, track.head_pitch_deg)
+        )
+    return Behaviour(fps, times, yaw, pitch, closure, np.interp(times + start, track.time, track.pupil_mm), *head)
 
 
 def check_focus(focus_m: float) -> None:
@@ -90,8 +98,8 @@ def animate(
 
 
 def rig_curves(behaviour: Behaviour, rig: Rig, focus_m: float = 1.5) -> Curves:
-    """A baked Behaviour on a built-in rig's eye joints and morph targets, the eyes converging at
-    ``focus_m`` metres; at the behaviour's frame rate."""
+    """A baked Behaviour on a built-in rig's eye joints and morph targets (and its ``HEAD_JOINT`` when the
+    behaviour turns the head), the eyes converging at ``focus_m`` metres; at the behaviour's frame rate."""
     check_focus(focus_m)
     centres = {name: rig.joint_position(name) for name in EYE_JOINTS}
     eye_directions = converge(behaviour.directions(), centres, focus_m)
@@ -108,6 +116,10 @@ def rig_curves(behaviour: Behaviour, rig: Rig, focus_m: float = 1.5) -> Curves:
         weights[f"pupilDilate{side}"] = pupil
     rig_targets = set(rig.target_names)
     rotations = {joint: look_rotations(direction) for joint, direction in eye_directions.items()}
+    if behaviour.head_yaw is not None:  # the eyes' joints are the head's children: their rotations are in it
+        if HEAD_JOINT not in {joint.name for joint in rig.joints}:
+            raise InputError(f"the {rig.name} rig has no {HEAD_JOINT} joint to turn")
+        rotations[HEAD_JOINT] = look_rotations(angles_to_directions(behaviour.head_yaw, behaviour.head_pitch))
     return Curves(
         behaviour.fps, behaviour.times, rotations, {name: w for name, w in weights.items() if name in rig_targets}
     )

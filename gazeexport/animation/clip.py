@@ -3,7 +3,8 @@ like a track CSV.
 
 Reads our channel convention (docs/formats.md, "Conventions and choices"): the ``LeftEye`` and
 ``RightEye`` nodes' rotation channels (local to a head at rest, eyes looking along +Z) and the
-``eyeBlink*`` and ``pupilDilate*`` morph weights. The gaze is the mean of the two eyes'
+``eyeBlink*`` and ``pupilDilate*`` morph weights, and the ``Head`` node's rotation channel when it turns (the
+track's head columns: the eyes' gaze is then in the turned head). The gaze is the mean of the two eyes'
 directions, turned back into device space; the pupil is read on the reference head's scale
 (rigs.reference_head.PUPIL_MM); a frame is a blink while the lids cover the pupil (closure at least
 gazeexport.core.blink.PUPIL_COVERED), the frames an eye tracker filming the character would flag.
@@ -26,7 +27,7 @@ from gazeexport.core.blink import PUPIL_COVERED
 from gazeexport.core.errors import InputError
 from gazeexport.core.files import shown
 from gazeexport.core.gaze import angles_to_device
-from gazeexport.core.rig import EYE_JOINTS, EYE_SIDES
+from gazeexport.core.rig import EYE_JOINTS, EYE_SIDES, HEAD_JOINT
 from gazeexport.core.track import PUPIL_RANGE_MM, GazeTrack
 from gazeexport.formats.accessors import AccessorReader
 from gazeexport.formats.gltf_files import load_gltf
@@ -102,7 +103,9 @@ def _track(gltf: Gltf, reader: AccessorReader) -> GazeTrack:
             if values.size != len(times) * len(names):
                 raise ValueError(f"{node.name or index}: {values.size} weights for {len(times)} keys of {len(names)}")
             weights.update({name: values.reshape(len(times), len(names))[:, k] for k, name in enumerate(names)})
-    return eyes_to_track(times, rotations, weights)
+    heads = [i for i, node in enumerate(gltf.nodes) if node.name == HEAD_JOINT and (i, "rotation") in channels]
+    head = reader.floats(channels[heads[0], "rotation"].output) if len(heads) == 1 else None
+    return eyes_to_track(times, rotations, weights, head)
 
 
 def _upright(gltf: Gltf, index: int | None) -> bool:
@@ -128,9 +131,12 @@ def _target_names(gltf: Gltf, node: Node) -> list[str]:
     return names if isinstance(names, list) and all(isinstance(n, str) for n in names) else []
 
 
-def eyes_to_track(times: np.ndarray, rotations: dict[str, np.ndarray], weights: dict[str, np.ndarray]) -> GazeTrack:
+def eyes_to_track(
+    times: np.ndarray, rotations: dict[str, np.ndarray], weights: dict[str, np.ndarray], head: np.ndarray | None = None
+) -> GazeTrack:
     """The track of the reference head's curves: ``times`` (N,) s, ``rotations`` eye joint -> (N, 4) x, y, z, w
-    quaternions in head space, ``weights`` morph target name -> (N,) weights (those of WEIGHTS are read);
+    quaternions in head space, ``weights`` morph target name -> (N,) weights (those of WEIGHTS are read),
+    ``head`` the ``Head`` joint's (N, 4) rotations when it turns (the track's head columns);
     ValueError naming what is missing or of the wrong length."""
     missing = [name for name in WEIGHTS if name not in weights]
     if missing:
@@ -143,7 +149,13 @@ def eyes_to_track(times: np.ndarray, rotations: dict[str, np.ndarray], weights: 
     closure = np.mean([weights[f"eyeBlink{side}"] for side in EYE_SIDES.values()], axis=0)
     dilation = np.mean([weights[f"pupilDilate{side}"] for side in EYE_SIDES.values()], axis=0)
     pupil = PUPIL_MM[0] + (PUPIL_MM[1] - PUPIL_MM[0]) * dilation
-    return GazeTrack(np.asarray(times, np.float64), x, y, np.clip(pupil, *PUPIL_RANGE_MM), covered(closure))
+    turned = (None, None)
+    if head is not None:
+        if len(head) != len(times):
+            raise ValueError(f"{len(head)} head rotations for {len(times)} keys")
+        ahead = forward_of(head)
+        turned = (np.degrees(np.arctan2(ahead[:, 0], ahead[:, 2])), np.degrees(np.arcsin(np.clip(ahead[:, 1], -1, 1))))
+    return GazeTrack(np.asarray(times, np.float64), x, y, np.clip(pupil, *PUPIL_RANGE_MM), covered(closure), *turned)
 
 
 def forward_of(quaternions: np.ndarray) -> np.ndarray:

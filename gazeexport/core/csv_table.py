@@ -17,10 +17,17 @@ from .files import read_regular, shown
 
 
 def read_table(
-    path: Path, what: str, columns: tuple[str, ...], max_bytes: int, max_rows: int, rows_note: str
+    path: Path,
+    what: str,
+    columns: tuple[str, ...],
+    max_bytes: int,
+    max_rows: int,
+    rows_note: str,
+    optional: tuple[str, ...] = (),
 ) -> np.ndarray:
-    """(rows, len(columns)) floats of the named ``columns`` of the CSV at ``path``; ``what`` names the
-    file in errors ("track file"), ``rows_note`` explains the row limit, e.g. "(2 h at 240 Hz)"."""
+    """(rows, len(columns) [+ len(optional)]) floats of the named ``columns`` of the CSV at ``path``, and of
+    the ``optional`` ones after them when the header has all of them; ``what`` names the file in errors
+    ("track file"), ``rows_note`` explains the row limit, e.g. "(2 h at 240 Hz)"."""
     data = read_regular(path, what, max_bytes)
     try:
         text = data.decode("utf-8-sig")
@@ -37,7 +44,8 @@ def read_table(
     body = [(number, line) for number, line in enumerate(lines[first + 1 :], start=first + 2) if line.strip()]
     if len(body) > max_rows:
         raise InputError(f"{what} {shown(path)} has {len(body)} rows; at most {max_rows} {rows_note}")
-    return _parse_rows(path, what, body, len(header), [header.index(name) for name in columns])
+    wanted = (*columns, *optional) if optional and all(name in header for name in optional) else columns
+    return _parse_rows(path, what, body, len(header), [header.index(name) for name in wanted])
 
 
 def _parse_rows(path: Path, what: str, body: list[tuple[int, str]], width: int, columns: list[int]) -> np.ndarray:

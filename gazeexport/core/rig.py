@@ -17,6 +17,7 @@ from .rotation import transform_matrix
 
 EYE_SIDES = {"LeftEye": "Left", "RightEye": "Right"}  # every rig's eye joints, and the side each one is
 EYE_JOINTS = tuple(EYE_SIDES)
+HEAD_JOINT = "Head"  # the joint a turning head (a track's head columns) rotates, the eyes' parent
 
 
 @dataclass(frozen=True)

@@ -6,8 +6,12 @@ Conventions (the data set's; docs/formats.md, "The track CSV"):
   downward (image rows); (0.5, 0.5) is straight ahead.
 - ``pupil_mm``: pupil diameter in millimetres.
 - ``blink``: 1 while the eyelids are closed (a blink), else 0.
+- ``head_yaw_deg``, ``head_pitch_deg`` (optional, both or neither): the head's turn from its rest
+  (degrees; yaw + toward the character's left, pitch + up, gazeexport.core.gaze's conventions); the eyes'
+  x, y are then relative to the turned head. Without them the head stays at rest.
 
-CSV: a header ``time,x,y,pupil_mm,blink`` and one row per sample.
+CSV: a header ``time,x,y,pupil_mm,blink`` (and ``head_yaw_deg,head_pitch_deg`` when the head turns) and
+one row per sample.
 """
 
 from __future__ import annotations
@@ -23,6 +27,9 @@ from .files import shown
 from .limits import MAX_FPS, MAX_TRACK_FILE_BYTES, MAX_TRACK_ROWS, MAX_TRACK_S
 
 CSV_COLUMNS = ("time", "x", "y", "pupil_mm", "blink")
+HEAD_COLUMNS = ("head_yaw_deg", "head_pitch_deg")
+HEAD_RANGE_DEG = (90.0, 60.0)
+"""How far (deg, yaw and pitch either way) a head can turn on the neck; a track beyond it is rejected."""
 PUPIL_RANGE_MM = (1.0, 10.0)
 """Diameters a human pupil can take; a track outside it is rejected as bad input."""
 
@@ -36,13 +43,23 @@ class GazeTrack:
     y: np.ndarray
     pupil_mm: np.ndarray
     blink: np.ndarray
+    head_yaw_deg: np.ndarray | None = None
+    head_pitch_deg: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        arrays = {name: np.asarray(getattr(self, name), dtype=np.float64) for name in CSV_COLUMNS}
+        if (self.head_yaw_deg is None) != (self.head_pitch_deg is None):
+            raise InputError("a track's head needs both head_yaw_deg and head_pitch_deg, or neither")
+        names = CSV_COLUMNS + (HEAD_COLUMNS if self.has_head else ())
+        arrays = {name: np.asarray(getattr(self, name), dtype=np.float64) for name in names}
         arrays["blink"] = arrays["blink"].astype(np.uint8) if _is_binary(arrays["blink"]) else arrays["blink"]
         for name, values in arrays.items():
             object.__setattr__(self, name, values)
         _check(arrays)
+
+    @property
+    def has_head(self) -> bool:
+        """Whether the track turns the head (head_yaw_deg and head_pitch_deg are set)."""
+        return self.head_yaw_deg is not None
 
     def __len__(self) -> int:
         return len(self.time)
@@ -78,7 +95,9 @@ def _check(arrays: dict[str, np.ndarray]) -> None:
     if np.any(steps <= 0):
         row = int(np.flatnonzero(steps <= 0)[0]) + 2
         raise InputError(f"track time must increase strictly; row {row} does not")
-    for name, (low, high) in (("x", (0.0, 1.0)), ("y", (0.0, 1.0)), ("pupil_mm", PUPIL_RANGE_MM)):
+    bounds = [("x", (0.0, 1.0)), ("y", (0.0, 1.0)), ("pupil_mm", PUPIL_RANGE_MM)]
+    bounds += [(name, (-limit, limit)) for name, limit in zip(HEAD_COLUMNS, HEAD_RANGE_DEG) if name in arrays]
+    for name, (low, high) in bounds:
         values = arrays[name]
         bad = np.flatnonzero((values < low) | (values > high))
         if len(bad):
@@ -92,10 +111,11 @@ def _check(arrays: dict[str, np.ndarray]) -> None:
 
 
 def read_track_csv(path: Path) -> GazeTrack:
-    """Read a track CSV (header ``time,x,y,pupil_mm,blink``, gazeexport.core.csv_table's rules);
+    """Read a track CSV (header ``time,x,y,pupil_mm,blink``, and the head's columns when it has both;
+    gazeexport.core.csv_table's rules);
     InputError names what is wrong. At most MAX_TRACK_FILE_BYTES and MAX_TRACK_ROWS are read."""
     note = f"({MAX_TRACK_S / 3600:g} h at {MAX_FPS:g} Hz)"
-    values = read_table(path, "track file", CSV_COLUMNS, MAX_TRACK_FILE_BYTES, MAX_TRACK_ROWS, note)
+    values = read_table(path, "track file", CSV_COLUMNS, MAX_TRACK_FILE_BYTES, MAX_TRACK_ROWS, note, HEAD_COLUMNS)
     try:
         return GazeTrack(*values.T)
     except InputError as error:
@@ -104,8 +124,11 @@ def read_track_csv(path: Path) -> GazeTrack:
 
 def track_csv_bytes(track: GazeTrack) -> bytes:
     """The track as CSV text; floats written with repr precision so a round trip is exact."""
-    lines = [",".join(CSV_COLUMNS)]
+    lines = [",".join(CSV_COLUMNS + (HEAD_COLUMNS if track.has_head else ()))]
     columns = (track.time, track.x, track.y, track.pupil_mm)
     for t, x, y, pupil, blink in zip(*(column.tolist() for column in columns), track.blink.tolist()):
         lines.append(f"{t!r},{x!r},{y!r},{pupil!r},{int(blink)}")
+    if track.has_head:
+        heads = zip(track.head_yaw_deg.tolist(), track.head_pitch_deg.tolist())
+        lines[1:] = [f"{line},{yaw!r},{pitch!r}" for line, (yaw, pitch) in zip(lines[1:], heads)]
     return ("\n".join(lines) + "\n").encode("ascii")

@@ -187,6 +187,8 @@ def _prepare_sample(clip: Clip, character: CharacterChoice, outputs: Outputs, mo
     _check_outputs(character, outputs)
     rig = _load_rig(character, log)
     paths = _paths(rig, character, outputs, clip.label, SAMPLE_DEFAULTS)
+    if clip.direction.head:
+        _check_head(paths)
     if outputs.plot:
         paths["trace"] = next(iter(paths.values())).with_suffix(".png")
     return rig, paths
@@ -340,6 +342,8 @@ def _contents(
     from gazeexport.writers import WRITERS
 
     contents, base, paths, curves, behaviour = {}, None, dict(paths), None, None
+    if track.has_head:
+        _check_head(paths)
     if "trace" in paths:
         trace = paths.pop("trace")
         contents[trace] = _trace_png(track, trace.stem)
@@ -355,6 +359,14 @@ def _contents(
     for fmt, path in paths.items():
         contents.update(WRITERS[fmt](path, track, curves, rig, outputs.anim_only, behaviour=behaviour))
     return contents, base
+
+
+def _check_head(paths: dict[str, Path]) -> None:
+    """InputError for an output that cannot turn the head yet: a character's copy, a .vrma."""
+    if "avatar" in paths:
+        raise InputError("a turning head (--head, or a track's head columns) is written on the built-in rigs only")
+    if "vrma" in paths:
+        raise InputError("a turning head is written in glTF and USD; .vrma keeps only the eyes' lookAt: leave vrma out")
 
 
 def sample_files(clip: Clip, character: CharacterChoice, motion: Motion, formats: str | None = None):
