@@ -198,7 +198,8 @@ def sample(
             fit = model.checkpoint.blinks
             rate = None if direction.blink_rate is None else direction.blink_rate.of(blinks.rate(fit, label))
             blink = blinks.sample(fit, label, frames, np.random.default_rng([seed, 1]), rate)
-    return GazeTrack(np.arange(frames) / RATE_HZ, raw[:, 0], raw[:, 1], raw[:, 2], blink)
+    head = (raw[:, 4], raw[:, 5]) if raw.shape[1] == 6 else (None, None)
+    return GazeTrack(np.arange(frames) / RATE_HZ, raw[:, 0], raw[:, 1], raw[:, 2], blink, *head)
 
 
 def _check_direction(model: Model, direction: Direction, duration_s: float, loop: bool) -> None:
@@ -210,6 +211,11 @@ def _check_direction(model: Model, direction: Direction, duration_s: float, loop
         return
     if loop:
         raise InputError("--look-at and --loop do not go together: a directed clip ends where its targets leave it")
+    beyond = direction.look_at.targets.first_beyond_eyes()
+    if beyond is not None and not direction.head:
+        raise InputError(
+            f"look-at row {beyond + 1} is outside the eyes' 60 x 46 deg field: add --head to turn the head"
+        )
     first = float(direction.look_at.targets.time[0])
     if first >= duration_s:
         raise InputError(

@@ -213,6 +213,11 @@ def _character(rig_name, profile, maps, character, lids_only=False):
     help="With --look-at: the share of each hold on the target, above 0 to 1 (default 0.75); the rest are glances.",
 )
 @click.option(
+    "--head",
+    is_flag=True,
+    help="With --look-at: the head joins large shifts between targets and the eyes counter-rotate (built-in head).",
+)
+@click.option(
     "--blink-rate",
     help="Blinks per minute (12, 12/min; up to 60) or a factor on the personality's rate (0.5x; up to 4x).",
 )
@@ -252,6 +257,7 @@ def sample(
     loop,
     look_at,
     attention,
+    head,
     blink_rate,
     gaze_range,
     pupil_offset,
@@ -279,7 +285,7 @@ def sample(
             seed_value,
             chosen,
             loop,
-            _direction(look_at, attention, blink_rate, gaze_range, pupil_offset),
+            _direction(look_at, attention, head, blink_rate, gaze_range, pupil_offset),
         ),
         _character(rig_name, profile, maps, character, lids_only),
         jobs.Outputs(output, formats, force, flatten=flatten, plot=plot),
@@ -289,7 +295,12 @@ def sample(
 
 
 def _direction(
-    look_at: Path | None, attention: float | None, blink_rate: str | None, gaze_range: float, pupil_offset: float
+    look_at: Path | None,
+    attention: float | None,
+    head: bool,
+    blink_rate: str | None,
+    gaze_range: float,
+    pupil_offset: float,
 ):
     """The sample's art direction (gazeexport.core.direction.Direction) from its options."""
     from gazeexport.core.direction import BlinkRate, Direction
@@ -297,13 +308,10 @@ def _direction(
 
     if look_at is None and attention is not None:
         raise InputError("--attention is the share of time on a --look-at target: give --look-at too")
-    targets = (
-        None
-        if look_at is None
-        else LookAt(read_look_at_csv(look_at), DEFAULT_ATTENTION if attention is None else attention)
-    )
+    share = DEFAULT_ATTENTION if attention is None else attention
+    targets = None if look_at is None else LookAt(read_look_at_csv(look_at), share)
     rate = None if blink_rate is None else BlinkRate.parse(blink_rate)
-    return Direction(targets, rate, gaze_range, pupil_offset)
+    return Direction(targets, rate, gaze_range, pupil_offset, head)
 
 
 @cli.command()

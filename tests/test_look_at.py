@@ -99,9 +99,9 @@ def test_same_seed_same_bytes(tmp_path, capsys):
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("time,x\n0,0.5\n", "lacks column(s) y"),
+        ("time,x\n0,0.5\n", "needs columns time,x,y or time,yaw_deg,pitch_deg"),
         ("time,x,y\n0,0.5,0.5\n0,0.2,0.2\n", "must increase strictly; row 2"),
-        ("time,x,y\n0,1.5,0.5\n", "'x' is 1.5 at row 1"),
+        ("time,yaw_deg,pitch_deg\n0,85,0\n", "row 1's target has a yaw of 85 deg; head and eyes reach 80"),
         ("time,x,y\n-1,0.5,0.5\n", "outside 0 to"),
         ("time,x,y\n0,nan,0.5\n", "non-finite"),
         ("time,x,y\n", "empty"),
@@ -161,3 +161,21 @@ def test_the_example_targets_make_valid_files(tmp_path, capsys):
     capsys.readouterr()
     for name in ("directed.glb", "directed.usda", "directed.vrma"):
         assert validate_file(tmp_path / name).count("error") == 0
+
+
+def test_a_target_beyond_the_eyes_field_asks_for_the_head(tmp_path, capsys):
+    write_targets(tmp_path / "t.csv", [(0.0, 1.5, 0.5)])  # 49 deg to the side: beyond the eyes' 30
+    status = main(
+        [
+            "sample",
+            "--ocean",
+            "HMLHL",
+            "--duration",
+            "3s",
+            "--look-at",
+            str(tmp_path / "t.csv"),
+            "-o",
+            str(tmp_path / "o.glb"),
+        ]
+    )
+    assert status == 2 and "add --head" in capsys.readouterr().err

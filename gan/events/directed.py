@@ -74,6 +74,8 @@ class _Plan:
     durations: list[float] = field(default_factory=list)
     held: list[bool] = field(default_factory=list)
     start_s: float = 0.0
+    shifts_s: list[float] = field(default_factory=list)  # when each saccade to a new target starts
+    shift_targets: list[int] = field(default_factory=list)  # and the target's row
 
     def land(self, point: tuple[float, float], held: bool) -> None:
         self.landings.append(point)
@@ -92,7 +94,7 @@ def _near(point: tuple[float, float], rng: np.random.Generator) -> tuple[float, 
     """A landing within REFIXATION_SD_DEG (per axis, Gaussian) of a device point."""
     yaw, pitch = device_to_angles(*point)
     x, y = angles_to_device(yaw + rng.normal(0.0, REFIXATION_SD_DEG), pitch + rng.normal(0.0, REFIXATION_SD_DEG))
-    return float(np.clip(x, 0.0, 1.0)), float(np.clip(y, 0.0, 1.0))
+    return float(x), float(y)  # beyond the eyes' field where the target is: the renderer or the head brings it in
 
 
 def _short_of(start: tuple[float, float], target: tuple[float, float]) -> tuple[float, float] | None:
@@ -105,14 +107,32 @@ def _short_of(start: tuple[float, float], target: tuple[float, float]) -> tuple[
     return float(x), float(y)
 
 
-def directed_events(model_events, look_at: LookAt, seconds: float, motion: MotionFit, rng: np.random.Generator):
-    """((n, 3) events (duration s, x, y) covering ``seconds``, (n,) True where an event holds a target).
+@dataclass(frozen=True)
+class DirectedEvents:
+    """A directed clip's events for gan.events.render: ``events`` (n, 3) duration s, x, y; ``held`` (n,) True
+    where an event holds a target; ``shifts_s`` (k,) when each saccade to a new target starts and
+    ``shift_targets`` (k,) that target's row (gan.events.head turns the head with them); a first target held
+    from the clip's start has its shift at -inf."""
+
+    events: np.ndarray
+    held: np.ndarray
+    shifts_s: np.ndarray
+    shift_targets: np.ndarray
+
+
+def directed_events(
+    model_events, look_at: LookAt, seconds: float, motion: MotionFit, rng: np.random.Generator
+) -> DirectedEvents:
+    """The events of a clip that holds ``look_at``'s targets for ``seconds`` (module docstring).
     ``model_events()`` gives the model's next fixation event (duration s, x, y)."""
     targets = look_at.targets
     points = list(zip(targets.x.tolist(), targets.y.tolist()))
     q, c = glance_odds(look_at.attention)
     plan = _Plan(motion)
     target = 0 if targets.time[0] <= 0.0 else -1
+    if target == 0:  # held from before the clip: its shift began long before
+        plan.shifts_s.append(-np.inf)
+        plan.shift_targets.append(0)
     drawn = model_events()
     plan.land(points[0] if target == 0 else (float(drawn[1]), float(drawn[2])), target == 0)
     pending, glancing = float(drawn[0]), False  # the drawn duration of the event being laid out
@@ -126,7 +146,10 @@ def directed_events(model_events, look_at: LookAt, seconds: float, motion: Motio
             target, glancing = target + 1, False
             aim = points[target]
             short = _short_of(plan.landings[-1], aim)
-            plan.close(max(change_s - plan.start_s, FRAME_S), short or aim)
+            duration = max(change_s - plan.start_s, FRAME_S)
+            plan.shifts_s.append(plan.start_s + duration)
+            plan.shift_targets.append(target)
+            plan.close(duration, short or aim)
             if short is not None:
                 plan.land(short, False)
                 plan.close(rng.gamma(CORRECTION_SHAPE, CORRECTION_S / CORRECTION_SHAPE), aim)
@@ -140,4 +163,5 @@ def directed_events(model_events, look_at: LookAt, seconds: float, motion: Motio
         plan.land(point, not glancing)
         pending = float(drawn[0])
     plan.durations.append(pending)
-    return np.column_stack([plan.durations, np.array(plan.landings)]), np.array(plan.held)
+    events = np.column_stack([plan.durations, np.array(plan.landings)])
+    return DirectedEvents(events, np.array(plan.held), np.array(plan.shifts_s), np.array(plan.shift_targets, int))

@@ -296,18 +296,22 @@ def render(
     rng: np.random.Generator,
     loop: bool = False,
     held: np.ndarray | None = None,
+    within_view: bool = True,
 ) -> np.ndarray:
     """(frames, 4) x, y (device space), pupil (mm), blink (0/1) for fixation events (n, 3: duration s, x, y)
     under the checkpoint's motion and pupil fits, the label's mean pupil level ``level_mm`` and renewal-model
     blink flags (frames = len(flags)); ``loop``: the last frame equals the first; ``held``: a directed clip's
-    fixations on target (render_gaze)."""
+    fixations on target (render_gaze); ``within_view`` False: the gaze as it is, even outside the eyes' field
+    (a turning head, gan.events.head, brings it back into the eyes' range)."""
     frames = len(flags)
     gaze = render_gaze(events, motion, frames, rng, loop, held)
     diameter = render_pupil(pupil, level_mm, motion, frames, rng, loop)
     blink = couple_blinks(flags, gaze[:, 0], gaze[:, 1], motion.blink_coupling.probability, rng)
     blink = shorten_blinks(blink, int(round(covered_after_s() * RATE_HZ)))
     x, y = angles_to_device(gaze[:, 0], gaze[:, 1])
-    out = np.stack([reflect(x), reflect(y), diameter, blink.astype(np.float64)], axis=1)
+    if within_view:
+        x, y = reflect(x), reflect(y)
+    out = np.stack([x, y, diameter, blink.astype(np.float64)], axis=1)
     if loop:
         out[:, 3] = drop_edge_blinks(out[:, 3])
         out[-1] = out[0]

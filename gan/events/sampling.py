@@ -27,7 +27,7 @@ from gazeexport.core.track import PUPIL_RANGE_MM
 
 from ..common import blinks
 from ..common.embedding_numpy import embed_labels, label_digits
-from . import directed, render
+from . import directed, head, render
 from .fits import EventGANArchitecture, EventMDNArchitecture, EventModelFit, EventScale, PupilFit
 from .scanpath import RATE_HZ
 
@@ -256,22 +256,30 @@ def track(
     loop: bool = False,
     direction: Direction = UNDIRECTED,
 ) -> np.ndarray:
-    """(frames, 4) x, y, pupil_mm, blink of one clip for one class label from ``generator`` and the rest of its
+    """(frames, 4) x, y, pupil_mm, blink (and head yaw, pitch deg with ``direction.head``: (frames, 6), the eyes
+    then in the turned head, gan.events.head) of one clip for one class label from ``generator`` and the rest of its
     checkpoint, ``fit``, directed by ``direction`` (gazeexport.core.direction: the eyes hold its look-at
     targets through gan.events.directed, its blink rate, gaze range and pupil offset); deterministic per seed."""
     rng = np.random.default_rng([seed, 2])
-    held = None
+    plan = None
     if direction.look_at is None:
         drawn = generator.scanpaths(fit.scale, np.array([label]), frames / RATE_HZ, rng)[0]
         events = spread_landings(drawn, direction.gaze_range)
     else:
         stream = EventStream(generator, fit.scale, label, rng, direction.gaze_range)
-        events, held = directed.directed_events(stream, direction.look_at, frames / RATE_HZ, fit.motion, rng)
+        plan = directed.directed_events(stream, direction.look_at, frames / RATE_HZ, fit.motion, rng)
+        events = plan.events
     flags = blinks.sample(
         fit.blinks, label, frames, np.random.default_rng([seed, 1]), _blinks_per_minute(fit, label, direction)
     )
     pupil, level = _pupil(fit.pupil, pupil_offset(fit.pupil, label), direction.pupil_offset_mm)
-    return render.render(events, fit.motion, pupil, level, flags, rng, loop, held)
+    held = None if plan is None else plan.held
+    rendered = render.render(events, fit.motion, pupil, level, flags, rng, loop, held, not direction.head)
+    if not direction.head:
+        return rendered
+    targets = direction.look_at.targets
+    points = np.column_stack([targets.x, targets.y])[plan.shift_targets]
+    return head.turn_head(rendered, plan.shifts_s, points)
 
 
 def _blinks_per_minute(fit: EventModelFit, label: int, direction: Direction) -> float | None:

@@ -12,6 +12,7 @@ leave the model's own behaviour, byte for byte.
 - ``pupil_offset_mm``: millimetres added to the pupil's level and to the range it stays within
   (``PUPIL_OFFSET_MM`` bounds), held inside a human pupil's 1-10 mm.
 - ``look_at``: targets the eyes hold (gazeexport.core.targets), or None to look about freely.
+- ``head``: the head joins the shifts between targets (gan.events.head; needs ``look_at``).
 """
 
 from __future__ import annotations
@@ -63,8 +64,11 @@ class Direction:
     blink_rate: BlinkRate | None = None
     gaze_range: float = 1.0
     pupil_offset_mm: float = 0.0
+    head: bool = False
 
     def __post_init__(self) -> None:
+        if self.head and self.look_at is None:
+            raise InputError("--head turns the head towards --look-at targets: give --look-at too")
         if not GAZE_RANGE[0] <= self.gaze_range <= GAZE_RANGE[1]:
             raise InputError(
                 f"--gaze-range is a factor from {GAZE_RANGE[0]:g} to {GAZE_RANGE[1]:g}, not {self.gaze_range:g}"

@@ -1,10 +1,12 @@
 """Look-at targets: where a directed clip's eyes must look, and from when.
 
-CSV: a header ``time,x,y`` and one row per target. ``time`` (s from the clip's start, strictly
-increasing, from 0) is when the target appears; from then until the next row's time the eyes hold
-it. ``x``, ``y`` are the target's direction in the track's device space (gazeexport.core.gaze: [0, 1]
-each, x to the wearer's right, y downward, (0.5, 0.5) straight ahead), so a target anywhere in the
-eyes' range of 60 x 46 degrees can be named. Before the first row's time the eyes look about freely.
+CSV: a header ``time,x,y`` (or ``time,yaw_deg,pitch_deg``) and one row per target. ``time`` (s from the
+clip's start, strictly increasing, from 0) is when the target appears; from then until the next row's
+time the eyes hold it. ``x``, ``y`` are the target's direction in the track's device space
+(gazeexport.core.gaze: x to the wearer's right, y downward, (0.5, 0.5) straight ahead; [0, 1] each is the
+eyes' field of 60 x 46 degrees); ``yaw_deg``, ``pitch_deg`` the same direction as angles (yaw + to the
+character's left, pitch + up). A target beyond the eyes' field needs the head to turn (``REACH_DEG``
+with it). Before the first row's time the eyes look about freely.
 ``attention`` is the share of each hold the eyes spend on the target; the rest are glances away.
 """
 
@@ -18,9 +20,13 @@ import numpy as np
 from .csv_table import read_table
 from .errors import InputError
 from .files import shown
+from .gaze import angles_to_device, device_to_angles
 from .limits import MAX_LOOK_AT_FILE_BYTES, MAX_LOOK_AT_ROWS, MAX_TRACK_S
 
 LOOK_AT_COLUMNS = ("time", "x", "y")
+ANGLE_COLUMNS = ("yaw_deg", "pitch_deg")
+REACH_DEG = (80.0, 50.0)
+"""Yaw and pitch (deg, either way) a target may have: the eyes' 30 and 23 with a head that turns 50 and 27."""
 DEFAULT_ATTENTION = 0.75
 """Share of a hold on target: how much listeners look at the speaker in two-person conversation
 (75 %; speakers look at the listener 41 % of the time; Argyle & Ingham 1972)."""
@@ -41,6 +47,12 @@ class GazeTargets:
 
     def __len__(self) -> int:
         return len(self.time)
+
+    def first_beyond_eyes(self) -> int | None:
+        """The first row (0-based) whose target lies outside the eyes' field (device x or y outside [0, 1]),
+        which only a turning head reaches; None when every target is within it."""
+        beyond = np.flatnonzero((self.x < 0) | (self.x > 1) | (self.y < 0) | (self.y > 1))
+        return int(beyond[0]) if len(beyond) else None
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,11 +84,13 @@ def _check(time: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
     steps = np.flatnonzero(np.diff(time) <= 0)
     if len(steps):
         raise InputError(f"look-at time must increase strictly; row {steps[0] + 2} does not")
-    for name, values in (("x", x), ("y", y)):
-        bad = np.flatnonzero((values < 0) | (values > 1))
+    yaw, pitch = device_to_angles(x, y)
+    for name, angles, reach in (("yaw", yaw, REACH_DEG[0]), ("pitch", pitch, REACH_DEG[1])):
+        bad = np.flatnonzero(np.abs(angles) > reach)
         if len(bad):
+            row, angle = bad[0] + 1, angles[bad[0]]
             raise InputError(
-                f"look-at column {name!r} is {values[bad[0]]:g} at row {bad[0] + 1}; allowed is 0 to 1 (device space)"
+                f"look-at row {row}'s target has a {name} of {angle:.0f} deg; head and eyes reach {reach:g}"
             )
 
 
@@ -84,7 +98,13 @@ def read_look_at_csv(path: Path) -> GazeTargets:
     """Targets from a look-at CSV (module docstring; gazeexport.core.csv_table's rules); InputError names
     what is wrong. At most MAX_LOOK_AT_FILE_BYTES and MAX_LOOK_AT_ROWS are read."""
     note = "(a target every 0.1 s for 2 h and more)"
-    values = read_table(path, "look-at file", LOOK_AT_COLUMNS, MAX_LOOK_AT_FILE_BYTES, MAX_LOOK_AT_ROWS, note)
+    limits = (MAX_LOOK_AT_FILE_BYTES, MAX_LOOK_AT_ROWS, note)
+    values = read_table(path, "look-at file", ("time",), *limits, optional=LOOK_AT_COLUMNS[1:])
+    if values.shape[1] == 1:
+        values = read_table(path, "look-at file", ("time",), *limits, optional=ANGLE_COLUMNS)
+        if values.shape[1] == 1:
+            raise InputError(f"look-at file {shown(path)} needs columns time,x,y or time,yaw_deg,pitch_deg")
+        values = np.column_stack([values[:, 0], *angles_to_device(values[:, 1], values[:, 2])])
     try:
         return GazeTargets(*values.T)
     except InputError as error:
