@@ -8,6 +8,10 @@ as ``sample`` writes them and read back with gazeexport.animation.clip. Measured
 ``SETTLE_S`` after a change and 0.1 s clear of blinks: the share within ``ON_TARGET_DEG`` of the target and
 the 50th / 95th percentile error of those frames; per change, the time until the gaze has moved 1 deg
 (leaving) and until it is within ``ON_TARGET_DEG`` of the new target (arriving). Printed as markdown.
+Then with ``--head`` (attention 1): targets every ``CHANGE_S`` s through ``WIDE_DEG`` (yaw, pitch), the world
+gaze (the eyes turned by the head, as the file plays them) after it has arrived on each target (within
+``ON_TARGET_DEG``), including while the head still turns; per shift, the head's turn and peak speed and
+the time to arrive.
 """
 
 import argparse
@@ -20,7 +24,7 @@ from gan.sampling import sample_code
 from gazeexport.animation.animate import animate
 from gazeexport.animation.clip import read_clip
 from gazeexport.core.direction import Direction
-from gazeexport.core.gaze import device_to_angles
+from gazeexport.core.gaze import angles_to_device, angles_to_directions, device_to_angles
 from gazeexport.core.rates import RATE_HZ
 from gazeexport.core.targets import GazeTargets, LookAt
 from gazeexport.writers.gltf import glb_bytes
@@ -30,6 +34,7 @@ CODES = ("HMLHL", "LLLLL", "HHHHH", "MHLMH")
 ATTENTION = (1.0, 0.75, 0.5)
 POINTS = ((0.5, 0.5), (0.2, 0.4), (0.8, 0.6), (0.45, 0.3), (0.6, 0.55))
 CHANGE_S = 4.0
+WIDE_DEG = ((0.0, 0.0), (45.0, 5.0), (-50.0, -10.0), (10.0, 0.0), (25.0, -5.0), (-20.0, 8.0))
 SETTLE_S = 0.6
 ON_TARGET_DEG = 2.0
 
@@ -46,6 +51,48 @@ def played_errors(code: str, seed: int, look_at: LookAt, seconds: float, folder:
     yaw, pitch = device_to_angles(clip.x, clip.y)
     target_yaw, target_pitch = device_to_angles(targets.x[index], targets.y[index])
     return np.hypot(yaw - target_yaw, pitch - target_pitch), clip
+
+
+def world_error(clip, targets: GazeTargets) -> np.ndarray:
+    """(N,) deg between the played world gaze (the eyes' direction turned by the head) and the target."""
+    x, y, z = angles_to_directions(*device_to_angles(clip.x, clip.y)).T
+    yaw, pitch = np.radians(clip.head_yaw_deg), np.radians(clip.head_pitch_deg)
+    y, z = np.cos(pitch) * y + np.sin(pitch) * z, -np.sin(pitch) * y + np.cos(pitch) * z
+    x, z = np.cos(yaw) * x + np.sin(yaw) * z, -np.sin(yaw) * x + np.cos(yaw) * z
+    row = np.searchsorted(targets.time, clip.time, side="right") - 1
+    aim = angles_to_directions(*device_to_angles(targets.x[row], targets.y[row]))
+    return np.degrees(np.arccos(np.clip(np.sum(np.stack([x, y, z], axis=1) * aim, axis=1), -1.0, 1.0)))
+
+
+def head_rows(seeds: int, folder: Path) -> None:
+    """The --head table (module docstring)."""
+    times = np.arange(len(WIDE_DEG)) * CHANGE_S
+    angles = np.array(WIDE_DEG)
+    targets = GazeTargets(times, *angles_to_device(angles[:, 0], angles[:, 1]))
+    direction = Direction(LookAt(targets, 1.0), head=True)
+    rig = load_rig("reference")
+    held, per_shift = [], {}
+    for code in CODES:
+        for seed in range(seeds):
+            sampled = sample_code(code, times[-1] + CHANGE_S, seed, direction=direction)
+            (folder / "head.glb").write_bytes(glb_bytes(animate(sampled.track, rig, fps=RATE_HZ, smooth=False), rig))
+            clip = read_clip(folder / "head.glb")
+            error, row = world_error(clip, targets), np.searchsorted(times, clip.time, side="right") - 1
+            clear = np.convolve(clip.blink > 0, np.ones(13), "same") == 0
+            for k in range(1, len(times)):
+                mine = row == k
+                arrived = clip.time[mine][int(np.argmax(error[mine] < ON_TARGET_DEG))]
+                held.append(error[mine & clear & (clip.time > arrived + 0.05)])
+                turn = clip.head_yaw_deg[mine][-1] - clip.head_yaw_deg[mine][0]
+                speed = np.abs(np.diff(clip.head_yaw_deg[mine])).max() * RATE_HZ
+                per_shift.setdefault(k, []).append((turn, speed, arrived - times[k]))
+    error = np.concatenate(held)
+    p50, p95 = np.percentile(error, [50, 95])
+    print(f"\n--head: world gaze after arriving, p50 / p95 {p50:.2f} / {p95:.2f} deg\n")
+    print("| shift (yaw deg) | head turn (deg) | head peak speed (deg/s) | arriving (s) |\n| --- | --- | --- | --- |")
+    for k, values in per_shift.items():
+        turn, speed, arriving = np.median(np.array(values), axis=0)
+        print(f"| {WIDE_DEG[k - 1][0]:g} to {WIDE_DEG[k][0]:g} | {turn:.1f} | {speed:.0f} | {arriving:.3f} |")
 
 
 def change_times(clip, error: np.ndarray, targets: GazeTargets) -> tuple[list[float], list[float]]:
@@ -101,6 +148,8 @@ def main() -> None:
     print(
         f"\n{len(CODES)} codes x {args.seeds} seeds x {args.duration:g} s per attention; a target every {CHANGE_S:g} s"
     )
+    with tempfile.TemporaryDirectory() as folder:
+        head_rows(args.seeds, Path(folder))
 
 
 if __name__ == "__main__":

@@ -79,3 +79,14 @@ def test_head_needs_targets_and_the_built_in_head(tmp_path, capsys):
     assert main([*base, "--look-at", str(tmp_path / "t.csv"), "--head", "-o", str(tmp_path / "c.vrma")]) == 2
     assert ".vrma keeps only the eyes' lookAt" in capsys.readouterr().err
     assert not any(tmp_path.glob("*.glb")) and not any(tmp_path.glob("*.vrma"))
+
+
+def test_the_documented_command_makes_valid_files(tmp_path, capsys):
+    from gazeexport.validate import validate_file
+    from helpers.tools import REPO
+
+    args = ["sample", "--ocean", "HMLHL", "--duration", "10s", "--look-at", str(REPO / "examples" / "look_at_wide.csv")]
+    assert main([*args, "--head", "-o", str(tmp_path / "directed.glb"), "--format", "glb,usda,csv"]) == 0
+    capsys.readouterr()
+    for name in ("directed.glb", "directed.usda"):
+        assert validate_file(tmp_path / name).count("error") == 0
