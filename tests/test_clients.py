@@ -8,6 +8,7 @@ catches a one-frame offset) and the weights must be the written ones within 0.02
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,7 @@ import pytest
 from gazeexport.animation.animate import animate
 from gazeexport.core.gaze import converge, device_to_directions
 from gazeexport.core.hoppe import read_participant
+from gazeexport.core.rotation import quaternion_matrix
 from gazeexport.core.track import track_csv_bytes
 from helpers.probes import ANGLE_TOLERANCE_DEG, CLIENT_FORMATS, WEIGHT_TOLERANCE, export, probe
 from helpers.tracks import synthetic_track
@@ -97,3 +99,33 @@ def test_gltf_and_usd_agree_frame_by_frame_in_blender(usd, synthetic_files):
         assert a["weights"].keys() == b["weights"].keys()
         for name, value in a["weights"].items():
             assert b["weights"][name] == pytest.approx(value, abs=1e-4), f"{name} at frame {frame}"
+
+
+@pytest.fixture(scope="module")
+def head_files(tmp_path_factory):
+    """A synthetic track whose head turns 25 deg and back and tips 10 deg, exported like the others."""
+    plain, folder = synthetic_track(duration_s=4.0), tmp_path_factory.mktemp("head")
+    phase = np.sin(np.pi * plain.time / plain.time[-1])
+    track = replace(plain, head_yaw_deg=25.0 * phase, head_pitch_deg=-10.0 * phase)
+    (folder / "head.csv").write_bytes(track_csv_bytes(track))
+    return track, export(folder, "head", str(folder / "head.csv"))
+
+
+@pytest.mark.parametrize("client, fmt", CLIENT_FORMATS)
+def test_client_turns_the_head_with_the_eyes_in_it(client, fmt, head_files):
+    """The played pupils sit where the head's rotation carries the eyes' gaze: world = head x eyes."""
+    track, files = head_files
+    rig = load_rig("reference")
+    curves = animate(track, rig, smooth=False)
+    frames = sorted({0, len(curves) // 4, len(curves) // 2, 3 * len(curves) // 4, len(curves) - 1})
+    samples = probe(client, files[fmt], [float(curves.times[f]) for f in frames])
+    centres = {name: rig.joint_position(name) for name in ("LeftEye", "RightEye")}
+    for frame, sample in zip(frames, samples):
+        head = quaternion_matrix(curves.rotations["Head"][frame])
+        in_head = converge(device_to_directions(track.x[[frame]], track.y[[frame]]), centres, 1.5)
+        for side, joint in (("left", "LeftEye"), ("right", "RightEye")):
+            seen = np.array(sample["pupils"][side]) - head @ centres[joint]
+            expected = head @ in_head[joint][0]
+            angle = np.degrees(np.arccos(np.clip(seen @ expected / np.linalg.norm(seen), -1, 1)))
+            assert angle < ANGLE_TOLERANCE_DEG, f"{client} {fmt}: {joint} off by {angle:.3f} deg at frame {frame}"
+    assert np.degrees(2 * np.arccos(abs(curves.rotations["Head"][len(curves) // 2][3]))) > 20  # it did turn
