@@ -15,7 +15,8 @@ that holds a target drifts towards no next landing.
   ``LATENCY_BOUNDS_S``.
   A shift over ``UNDERSHOOT_MIN_DEG`` lands short by ``UNDERSHOOT_SHARE`` of its amplitude, as primary
   saccades undershoot large targets by about a tenth (Becker 1989), and a corrective saccade follows
-  after a gamma-distributed ``CORRECTION_S`` (mean; 100-150 ms in Becker 1989) fixation.
+  after a gamma-distributed ``CORRECTION_S`` (mean; 100-150 ms in Becker 1989) fixation. The fixation a
+  change ends counts as held: the new target appears unannounced, so the eyes do not drift towards it.
 - During a hold, fixations on the target (each as long as the model's next fixation, landing within
   ``REFIXATION_SD_DEG`` of the target, which keeps the small corrective saccades of real holds)
   alternate with glances: after each fixation on the target, with probability q, the eyes leave for
@@ -97,6 +98,15 @@ def _near(point: tuple[float, float], rng: np.random.Generator) -> tuple[float, 
     return float(x), float(y)  # beyond the eyes' field where the target is: the renderer or the head brings it in
 
 
+def _glance(drawn: np.ndarray, headings_deg: np.ndarray | None, target: int) -> tuple[float, float]:
+    """A glance's landing: the model's own (x, y), around where the head points during the hold, if it turns."""
+    if headings_deg is None or target < 0:
+        return float(drawn[1]), float(drawn[2])
+    yaw, pitch = device_to_angles(drawn[1], drawn[2])
+    x, y = angles_to_device(yaw + headings_deg[target, 0], pitch + headings_deg[target, 1])
+    return float(x), float(y)
+
+
 def _short_of(start: tuple[float, float], target: tuple[float, float]) -> tuple[float, float] | None:
     """The primary saccade's landing from ``start`` towards ``target``, or None when it lands on target."""
     yaw, pitch = device_to_angles(*np.array([start, target]).T)
@@ -121,10 +131,16 @@ class DirectedEvents:
 
 
 def directed_events(
-    model_events, look_at: LookAt, seconds: float, motion: MotionFit, rng: np.random.Generator
+    model_events,
+    look_at: LookAt,
+    seconds: float,
+    motion: MotionFit,
+    rng: np.random.Generator,
+    headings_deg: np.ndarray | None = None,
 ) -> DirectedEvents:
     """The events of a clip that holds ``look_at``'s targets for ``seconds`` (module docstring).
-    ``model_events()`` gives the model's next fixation event (duration s, x, y)."""
+    ``model_events()`` gives the model's next fixation event (duration s, x, y); ``headings_deg`` (targets, 2):
+    where a turning head points (yaw, pitch) during each target's hold, which its glances are around."""
     targets = look_at.targets
     points = list(zip(targets.x.tolist(), targets.y.tolist()))
     q, c = glance_odds(look_at.attention)
@@ -147,6 +163,7 @@ def directed_events(
             aim = points[target]
             short = _short_of(plan.landings[-1], aim)
             duration = max(change_s - plan.start_s, FRAME_S)
+            plan.held[-1] = True  # the new target appears unannounced: no drift towards it beforehand
             plan.shifts_s.append(plan.start_s + duration)
             plan.shift_targets.append(target)
             plan.close(duration, short or aim)
@@ -158,7 +175,7 @@ def directed_events(
             continue
         drawn = model_events()
         glancing = target < 0 or rng.random() < (c if glancing else q)
-        point = (float(drawn[1]), float(drawn[2])) if glancing else _near(points[target], rng)
+        point = _glance(drawn, headings_deg, target) if glancing else _near(points[target], rng)
         plan.close(pending, point)
         plan.land(point, not glancing)
         pending = float(drawn[0])

@@ -11,7 +11,8 @@ than ``EYES_REACH_DEG`` (yaw, pitch) from straight ahead in the head, inside the
 target 45 deg to the side turns the head 18 deg and leaves the eyes 27.
 The head starts ``HEAD_LAG_S`` after the eyes (the eyes lead in head-free shifts) and moves more
 slowly: for ``HEAD_BASE_S`` + ``HEAD_S_PER_DEG`` x its amplitude, on a minimum-jerk profile; between
-shifts it holds. Glances away do not move it.
+shifts it holds. Glances away do not move it: they are the personality's own landing points around where
+the head points (gan.events.directed's glance headings, ``head_steps``' running sum).
 
 Output: the head's yaw and pitch per frame, and the eyes' direction in the turned head (the gaze turned
 back by the head's rotation), held at the edge of the eyes' field (device space): a shift beyond it
@@ -25,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from gazeexport.core.gaze import angles_to_device, angles_to_directions, device_to_angles
+from gazeexport.core.targets import GazeTargets
 
 from .scanpath import RATE_HZ
 
@@ -47,24 +49,34 @@ def head_share_deg(amplitude_deg: float) -> float:
     return HEAD_SLOPE * max(0.0, amplitude_deg - HEAD_FREE_DEG)
 
 
+def head_steps(targets_deg: np.ndarray) -> np.ndarray:
+    """(n, 2) yaw, pitch (deg) the head turns at each of n successive shifts towards ``targets_deg`` ((n, 2)
+    yaw, pitch), from rest (module docstring); their running sum is where it points during each hold."""
+    steps, now = np.zeros((len(targets_deg), 2)), np.zeros(2)
+    for k, target in enumerate(np.asarray(targets_deg, float)):
+        offset = target - now
+        amplitude = float(np.hypot(*offset))
+        step = offset * (head_share_deg(amplitude) / max(amplitude, 1e-9))
+        steps[k] = offset - np.clip(offset - step, -EYES_REACH_DEG, EYES_REACH_DEG)  # the eyes within their reach
+        now = now + steps[k]
+    return steps
+
+
+def hold_headings(targets: GazeTargets) -> np.ndarray:
+    """(n, 2) yaw, pitch (deg) where the head points during each of the targets' holds, their shifts in order."""
+    return np.cumsum(head_steps(np.column_stack(device_to_angles(targets.x, targets.y))), axis=0)
+
+
 def head_angles(frames: int, shifts_s: np.ndarray, targets_deg: np.ndarray) -> np.ndarray:
     """(frames, 2) head yaw, pitch (deg) at 60 Hz for shifts starting at ``shifts_s`` (s) towards
     ``targets_deg`` ((n, 2) yaw, pitch of each new target), from rest."""
     times = np.arange(frames) / RATE_HZ
     head = np.zeros((frames, 2))
-    now = np.zeros(2)  # where the head points once the moves so far have ended
-    for start_s, target in zip(np.asarray(shifts_s, float), np.asarray(targets_deg, float)):
-        offset = target - now
-        amplitude = float(np.hypot(*offset))
-        step = offset * (head_share_deg(amplitude) / max(amplitude, 1e-9))
-        step = offset - np.clip(offset - step, -EYES_REACH_DEG, EYES_REACH_DEG)  # the eyes within their reach
+    for start_s, step in zip(np.asarray(shifts_s, float), head_steps(targets_deg)):
         turn = float(np.hypot(*step))
-        if turn <= 0.0:
-            continue
-        begin = start_s + HEAD_LAG_S
-        duration = HEAD_BASE_S + HEAD_S_PER_DEG * turn
-        head += step[None, :] * minimum_jerk((times - begin) / duration)[:, None]
-        now = now + step
+        if turn > 0.0:
+            duration = HEAD_BASE_S + HEAD_S_PER_DEG * turn
+            head += step[None, :] * minimum_jerk((times - start_s - HEAD_LAG_S) / duration)[:, None]
     return head
 
 

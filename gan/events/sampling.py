@@ -267,7 +267,8 @@ def track(
         events = spread_landings(drawn, direction.gaze_range)
     else:
         stream = EventStream(generator, fit.scale, label, rng, direction.gaze_range)
-        plan = directed.directed_events(stream, direction.look_at, frames / RATE_HZ, fit.motion, rng)
+        headings = head.hold_headings(direction.look_at.targets) if direction.head else None
+        plan = directed.directed_events(stream, direction.look_at, frames / RATE_HZ, fit.motion, rng, headings)
         events = plan.events
     flags = blinks.sample(
         fit.blinks, label, frames, np.random.default_rng([seed, 1]), _blinks_per_minute(fit, label, direction)
