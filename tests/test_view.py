@@ -244,26 +244,30 @@ def test_a_character_that_cannot_be_animated_is_refused_when_view_starts(tmp_pat
     assert "gazeexport view:" not in done.stdout
 
 
-PAGE_FAMILIES = ("readyplayerme", "vrm0", "vrm1", "draco", "meshopt")
+PAGE_FAMILIES = ("readyplayerme", "vrm0", "vrm1", "draco", "meshopt", "arkit")
+JOINT_FAMILIES = PAGE_FAMILIES[:-1]  # whose eyes turn by joints; the ARKit head's by its eyeLook* morph targets
+LOOK_TARGETS = [f"eyeLook{d}{s}" for d in ("Up", "Down", "In", "Out") for s in ("Left", "Right")]
 PAGE_TIMES = [0.5, 1.0, 2.0, 3.5]  # on key frames (60 fps), where the page's pose is the file's key
 
 
 @pytest.fixture(scope="module")
 def page_characters(avatar_files, tmp_path_factory) -> dict[str, Path]:
-    """family -> a character file: the Blender-built Ready Player Me, VRM 0.x (facing -Z) and VRM 1.0
-    avatars, and the Ready Player Me avatar Draco-compressed by Blender and meshopt-compressed by gltfpack."""
+    """family -> a character file: the Blender-built Ready Player Me, VRM 0.x (facing -Z), VRM 1.0 and ARKit
+    (no eye joints: eyeLook* morph targets turn its eyeballs) avatars, and the Ready Player Me avatar
+    Draco-compressed by Blender and meshopt-compressed by gltfpack."""
     from helpers.avatars import draco_compressed, gltfpacked
 
     folder = tmp_path_factory.mktemp("page_characters")
-    made = {family: avatar_files[family] for family in ("readyplayerme", "vrm0", "vrm1")}
+    made = {family: avatar_files[family] for family in ("readyplayerme", "vrm0", "vrm1", "arkit")}
     made["draco"], made["meshopt"] = folder / "draco.glb", folder / "meshopt.glb"
     draco_compressed(avatar_files["readyplayerme"], made["draco"])
     gltfpacked(avatar_files["readyplayerme"], made["meshopt"])
     return made
 
 
-def gaze_keys(data: bytes) -> dict[str, np.ndarray]:
-    """node name -> (keys, 4) rotations of the gaze animation (the last one) of a GLB's bytes."""
+def gaze_keys(data: bytes) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """The gaze animation (the last one) of a GLB's bytes: node name -> (keys,) x 4 rotations, and morph
+    target name -> (keys,) weights."""
     from gazeexport.formats import glb
     from gazeexport.formats.accessors import AccessorReader
 
@@ -271,12 +275,16 @@ def gaze_keys(data: bytes) -> dict[str, np.ndarray]:
     document = json.loads(json_text)
     reader = AccessorReader(document, [blob or b""])
     animation = document["animations"][-1]
-    keys = {}
+    rotations, weights = {}, {}
     for channel in animation["channels"]:
+        node = document["nodes"][channel["target"]["node"]]
+        values = reader.read(animation["samplers"][channel["sampler"]]["output"]).astype(float)
         if channel["target"]["path"] == "rotation":
-            node = document["nodes"][channel["target"]["node"]]
-            keys[node["name"]] = reader.read(animation["samplers"][channel["sampler"]]["output"]).astype(float)
-    return keys
+            rotations[node["name"]] = values
+        elif channel["target"]["path"] == "weights":
+            names = document["meshes"][node["mesh"]]["extras"]["targetNames"]
+            weights.update(zip(names, np.reshape(values, (-1, len(names))).T))
+    return rotations, weights
 
 
 PAGE_PLAN = {
@@ -309,11 +317,19 @@ def page_report():
 @pytest.mark.parametrize("family", PAGE_FAMILIES)
 def test_the_page_frames_and_plays_each_familys_eyes(family, page_characters, page_report):
     report, data = page_report(page_characters[family])
-    keys = gaze_keys(data)
-    assert len(keys) == 2  # both eyes turn, as the file says at each key
-    for time, seen in zip(PAGE_TIMES, report["rotations"]):
-        for name, rotations in keys.items():
-            assert angle_deg(seen[name], rotations[int(round(time * 60))]) < 0.5, (family, name, time)
+    keys, weights = gaze_keys(data)
+    frames = [int(round(time * 60)) for time in PAGE_TIMES]
+    if family in JOINT_FAMILIES:
+        assert len(keys) == 2  # both eyes turn, as the file says at each key
+        for frame, seen in zip(frames, report["rotations"]):
+            for name, rotations in keys.items():
+                assert angle_deg(seen[name], rotations[frame]) < 0.5, (family, name, frame)
+    else:  # no eye joint: the look targets' weights are the file's at each key, and they move
+        assert not keys and set(LOOK_TARGETS) <= set(weights)
+        for frame, seen in zip(frames, report["weights"]):
+            for name in LOOK_TARGETS:
+                assert abs(seen[name] - weights[name][frame]) < 1e-4, (family, name, frame)
+        assert max(np.ptp([seen[name] for seen in report["weights"]]) for name in LOOK_TARGETS) > 0.05
     pixels = np.array(report["pixels"], float)
     changed = [int(np.sum(np.abs(later - pixels[0]) > 8)) for later in pixels[1:]]
     # the face fills the view, so the turning eyes change pixels (seen from behind, or as specks, they did not)

@@ -5,7 +5,8 @@
 //   PLAN_JSON: {"query": {ocean, seed, duration, model}, "times": [s, ...], "moveHead": [degrees,
 //   [x, y, z]] (optional), "wholeBody": true (optional: click "Whole body" before the screenshot)}.
 // Prints one JSON object: {"result" (the server's answer), "message" (what the panel says),
-//   "rotations": [{NODE: [x,y,z,w], ...} per time] (the eyes the clip turns), "pixels": [[grey, ...]
+//   "rotations": [{NODE: [x,y,z,w], ...} per time] (the eyes the clip turns), "weights": [{TARGET: weight,
+//   ...} per time] (the morph targets it moves, where no eye joint turns), "pixels": [[grey, ...]
 //   per time] (the main view alone, every 2nd pixel of every 2nd row), "insetPixels": [[grey, ...] per
 //   time] (the eyes' inset, every pixel), "inset": its camera and the eyes (window.gazeexportView.insetView),
 //   "movedInset": the same once the head is turned by moveHead's degrees about up and moved by its
@@ -30,6 +31,7 @@ try {
   const result = await page.evaluate((q) => window.gazeexportView.generate('A', q), plan.query);
   const message = await view('message');
   const rotations = [];
+  const weights = [];
   const pixels = [];
   const insetPixels = [];
   let inset = null;
@@ -37,6 +39,7 @@ try {
   if (result) {
     for (const time of plan.times) {
       rotations.push(await view('eyeRotations', time));
+      weights.push(await view('morphWeights', time));
       pixels.push(await view('pixels', time));
       insetPixels.push(await view('insetPixels', time));
     }
@@ -51,7 +54,7 @@ try {
       movedInset = await view('insetView');
     }
   }
-  process.stdout.write(JSON.stringify({ result, message, rotations, pixels, insetPixels, inset, movedInset, errors }));
+  process.stdout.write(JSON.stringify({ result, message, rotations, weights, pixels, insetPixels, inset, movedInset, errors }));
 } finally {
   clearTimeout(timer);
   await browser.close();

@@ -3,7 +3,9 @@
 // slider, the track's trace and the clip's downloads. The camera frames the eyes the clip turns,
 // from the side the face is on, and orbits and zooms (OrbitControls); "Whole body" frames it all.
 // An inset in the canvas's corner shows the eyes close up through a second camera, fixed to the
-// head (it follows the head, not the orbit), drawn by the same renderer (scissor and viewport).
+// head (it follows the head, not the orbit), drawn by the same renderer (scissor and viewport). The
+// eyes are the eye joints the clip turns, or on a head without them the eyeballs its eyeLook* morph
+// targets turn (eyeAnchors).
 // Draco and meshopt characters load with the decoders shipped beside three.js. window.gazeexportView
 // is what the tests drive.
 import * as THREE from 'three';
@@ -34,34 +36,129 @@ function animatedObjects(model, clip) {
   return eyes.length ? { eyes, meshes: [] } : { eyes: [], meshes: find(names('.morphTargetInfluences')) };
 }
 
-// The face as the views see it: the points that stand for the eyes (the eyes' world positions, else
-// the moved meshes' centres), their middle (face), the character's forward (front: perpendicular to
-// the line between the eyes and to up, as the mapping takes it, on the side the face is on, so a VRM
-// 0.x character facing -Z is seen from the front), the eye spacing and the character's bounds.
-function faceOf(model, clip) {
+// A head whose clip turns its eyes by morph targets (no eye joint) names them as ARKit does: the eyeLook
+// targets of each eye turn its eyeball's vertices about the eyeball's centre.
+const LOOK_TARGET = { left: /^eyeLook(Up|Down|In|Out)Left$/, right: /^eyeLook(Up|Down|In|Out)Right$/ };
+const TURN_FIT = 0.02; // a primitive is an eyeball when its look deltas fit one turn centre within this share of their radius
+const MOVED_FRACTION = 1e-3; // of a primitive's size (its bounds' diagonal): a shorter delta is noise, not a move
+
+// A mesh's vertices that the look targets of one eye move, in world space at rest: [{v (rest), d (the
+// target's delta), index}]. A skinned mesh's vertices are placed by their bones, as three draws them.
+function lookDeltas(mesh, pattern) {
+  const { position } = mesh.geometry.attributes;
+  if (!mesh.geometry.boundingBox) mesh.geometry.computeBoundingBox();
+  const least = MOVED_FRACTION * mesh.geometry.boundingBox.getSize(new THREE.Vector3()).length();
+  const moved = [];
+  const world = (local, index) => (mesh.isSkinnedMesh ? mesh.applyBoneTransform(index, local) : local).applyMatrix4(mesh.matrixWorld);
+  for (const [name, target] of Object.entries(mesh.morphTargetDictionary || {})) {
+    const deltas = pattern.test(name) && mesh.geometry.morphAttributes.position?.[target];
+    if (!deltas) continue;
+    for (let i = 0; i < position.count; i++) {
+      const rest = new THREE.Vector3().fromBufferAttribute(position, i);
+      const delta = new THREE.Vector3().fromBufferAttribute(deltas, i);
+      if (delta.length() <= least) continue;
+      const v = world(rest.clone(), i);
+      moved.push({ v, d: world(rest.add(delta), i).sub(v), index: i });
+    }
+  }
+  return moved;
+}
+
+// The point the deltas turn vertices about, or null where they are no turn: a turn moves v by d with d
+// perpendicular to v + d/2 - c, so d.c = d.(v + d/2), solved by least squares; the fit must hold within
+// TURN_FIT of the vertices' distance from c.
+function turnCentre(moved) {
+  const a = new THREE.Matrix3().set(0, 0, 0, 0, 0, 0, 0, 0, 0);
+  const b = new THREE.Vector3();
+  for (const { v, d } of moved) {
+    const e = a.elements;
+    for (let r = 0; r < 3; r++) for (let c = 0; c < 3; c++) e[3 * c + r] += d.getComponent(r) * d.getComponent(c);
+    b.addScaledVector(d, d.dot(v.clone().addScaledVector(d, 0.5)));
+  }
+  const scale = (a.elements[0] + a.elements[4] + a.elements[8]) / 3;
+  if (!moved.length || Math.abs(a.determinant()) < 1e-6 * scale ** 3) return null; // all deltas in a plane: no single centre
+  const centre = b.applyMatrix3(a.invert());
+  let misfit = 0;
+  let radius = 0;
+  for (const { v, d } of moved) {
+    misfit += (d.dot(v.clone().addScaledVector(d, 0.5).sub(centre)) / d.length()) ** 2;
+    radius += v.distanceToSquared(centre);
+  }
+  return misfit <= TURN_FIT ** 2 * radius ? centre : null;
+}
+
+// The node that carries most of the turned vertices (each a mesh's {mesh, moved}): the bone with the
+// largest sum of their skin weights, or the mesh itself when it is not skinned.
+function carrier(turned) {
+  const carried = new Map();
+  const add = (node, weight) => carried.set(node, (carried.get(node) || 0) + weight);
+  for (const { mesh, moved } of turned) {
+    const { skinIndex, skinWeight } = mesh.geometry.attributes;
+    for (const { index } of moved) {
+      if (!mesh.isSkinnedMesh) { add(mesh, 1); continue; }
+      const bones = new THREE.Vector4().fromBufferAttribute(skinIndex, index);
+      const weights = new THREE.Vector4().fromBufferAttribute(skinWeight, index);
+      for (let k = 0; k < 4; k++) add(mesh.skeleton.bones[bones.getComponent(k)], weights.getComponent(k));
+    }
+  }
+  return [...carried].reduce((best, entry) => (entry[1] > best[1] ? entry : best))[0];
+}
+
+// The eyes a clip turns by morph targets: for each eye, its eyeball's centre (the turn centre of the
+// moved meshes' primitives whose look deltas are one turn), as {anchor, local}: the node that carries
+// those vertices (carrier) and the centre in its frame. [] unless both eyeballs turn.
+function morphEyes(meshes) {
+  const eyes = [];
+  for (const pattern of Object.values(LOOK_TARGET)) {
+    const turned = meshes.map((mesh) => ({ mesh, moved: lookDeltas(mesh, pattern) })).filter((part) => turnCentre(part.moved));
+    const centre = turned.length ? turnCentre(turned.flatMap((part) => part.moved)) : null;
+    if (!centre) return [];
+    const anchor = carrier(turned);
+    eyes.push({ anchor, local: anchor.worldToLocal(centre) });
+  }
+  return eyes;
+}
+
+// The eyes the views frame, each as {anchor, local}: a node and the eye's centre in its frame. The eye
+// joints the clip turns (each at its origin, in its parent's frame, so the eye's own turn does not move it), else the eyeballs its look targets turn
+// (morphEyes), else one point on the character: the middle of the meshes whose morph weights it moves;
+// none where it moves nothing. Found once per clip, at rest.
+function eyeAnchors(model, clip) {
+  model.updateMatrixWorld(true);
+  const { eyes, meshes } = animatedObjects(model, clip);
+  if (eyes.length) return eyes.map((eye) => ({ anchor: eye.parent, local: eye.position }));
+  const turned = morphEyes(meshes);
+  if (turned.length || !meshes.length) return turned;
+  const middle = new THREE.Vector3();
+  for (const mesh of meshes) middle.add(new THREE.Box3().setFromObject(mesh, true).getCenter(new THREE.Vector3()));
+  return [{ anchor: model, local: model.worldToLocal(middle.divideScalar(meshes.length)) }];
+}
+
+// The face as the views see it: the eyes' world positions (points: the eye anchors where the head now
+// is), their middle (face), the character's forward (front: perpendicular to the line between the eyes
+// and to up, as the mapping takes it, on the side the face is on, so a VRM 0.x character facing -Z is
+// seen from the front), the eye spacing and the character's bounds.
+function faceOf(model, eyes) {
   model.updateMatrixWorld(true);
   const box = new THREE.Box3().setFromObject(model, true);
   const centre = box.getCenter(new THREE.Vector3());
   const size = box.getSize(new THREE.Vector3());
-  const { eyes, meshes } = animatedObjects(model, clip);
-  const points = eyes.length
-    ? eyes.map((eye) => eye.getWorldPosition(new THREE.Vector3()))
-    : meshes.map((mesh) => new THREE.Box3().setFromObject(mesh, true).getCenter(new THREE.Vector3()));
+  const points = eyes.map(({ anchor, local }) => anchor.localToWorld(local.clone()));
   const face = points.length ? points.reduce((sum, p) => sum.add(p), new THREE.Vector3()).divideScalar(points.length) : centre;
   const outward = new THREE.Vector3(face.x - centre.x, 0, face.z - centre.z);
-  const front = eyes.length > 1 ? new THREE.Vector3().subVectors(points[0], points[1]).cross(new THREE.Vector3(0, 1, 0)) : outward.clone();
+  const front = points.length > 1 ? new THREE.Vector3().subVectors(points[0], points[1]).cross(new THREE.Vector3(0, 1, 0)) : outward.clone();
   front.y = 0;
   if (front.length() < 1e-6) front.set(0, 0, 1);
   front.normalize();
   if (front.dot(outward) < 0) front.negate();
-  const spacing = eyes.length > 1 ? points[0].distanceTo(points[1]) : EYE_SPACING_M;
-  return { eyes, points, face, front, spacing, centre, size };
+  const spacing = points.length > 1 ? points[0].distanceTo(points[1]) : EYE_SPACING_M;
+  return { points, face, front, spacing, centre, size };
 }
 
 // Where the camera stands and what it looks at: the face (the eyes centred, seen along the
 // character's forward) or the whole character.
-function framing(model, clip, whole) {
-  const { face, front, spacing, centre, size } = faceOf(model, clip);
+function framing(model, eyes, whole) {
+  const { face, front, spacing, centre, size } = faceOf(model, eyes);
   const target = whole ? centre : face;
   const halfHeight = whole ? 0.6 * Math.max(size.x, size.y) : FACE_HALF_HEIGHT * Math.max(spacing, 1e-3);
   const distance = halfHeight / Math.tan(THREE.MathUtils.degToRad(15)) + (whole ? Math.max(size.x, size.z) / 2 : 0);
@@ -70,10 +167,10 @@ function framing(model, clip, whole) {
 
 // The inset's camera, fitted to the eyes: it looks at their middle along the character's forward,
 // upright, from where the eyes are INSET.EYE_SHARE of its width apart. Returned with the node it is
-// fixed to (the eyes' nearest common ancestor, the head; the character where no eye turns) and its
-// pose in that node's frame, so that it follows the head and nothing else.
-function insetFraming(model, clip, camera) {
-  const { eyes, face, front, spacing } = faceOf(model, clip);
+// fixed to (the eyes' anchors' nearest common ancestor or the anchor itself: the head; the character
+// where no eye turns) and its pose in that node's frame, so that it follows the head and nothing else.
+function insetFraming(model, eyes, camera) {
+  const { face, front, spacing } = faceOf(model, eyes);
   const halfWidth = Math.max(spacing, 1e-3) / (2 * INSET.EYE_SHARE);
   const distance = halfWidth / INSET.ASPECT / Math.tan(THREE.MathUtils.degToRad(INSET.FOV / 2));
   camera.fov = INSET.FOV;
@@ -85,11 +182,11 @@ function insetFraming(model, clip, camera) {
   camera.position.copy(face).addScaledVector(front, distance);
   camera.lookAt(face);
   camera.updateMatrixWorld(true);
-  const ancestors = (node) => { const list = []; for (let n = node.parent; n; n = n.parent) list.push(n); return list; };
+  const lineage = (node) => { const list = []; for (let n = node; n; n = n.parent) list.push(n); return list; };
   let anchor = model;
   if (eyes.length) {
-    const others = eyes.slice(1).map(ancestors);
-    anchor = ancestors(eyes[0]).find((node) => others.every((list) => list.includes(node))) || model;
+    const others = eyes.slice(1).map((eye) => lineage(eye.anchor));
+    anchor = lineage(eyes[0].anchor).find((node) => others.every((list) => list.includes(node))) || model;
   }
   return { anchor, local: anchor.matrixWorld.clone().invert().multiply(camera.matrixWorld) };
 }
@@ -134,6 +231,7 @@ class Panel {
     this.framingButton.addEventListener('click', () => { this.whole = !this.whole; this.frameView(); });
     this.insetCamera = new THREE.PerspectiveCamera(INSET.FOV, INSET.ASPECT, 0.01, 100);
     this.insetToggle = node.querySelector('.inset');
+    this.eyes = []; // the eyes the views frame, once a clip shows (eyeAnchors)
     this.inset = null; // {anchor, local} once a clip shows (insetFraming)
     this.playing = false;
   }
@@ -184,8 +282,9 @@ class Panel {
     this.duration = this.clip.duration;
     this.slider.max = String(this.duration);
     this.slider.disabled = this.playButton.disabled = this.framingButton.disabled = false;
+    this.eyes = eyeAnchors(this.model, this.clip);
     this.frameView();
-    this.inset = insetFraming(this.model, this.clip, this.insetCamera);
+    this.inset = insetFraming(this.model, this.eyes, this.insetCamera);
     this.insetToggle.disabled = false;
     const links = this.node.querySelector('.downloads');
     links.replaceChildren('Download: ');
@@ -200,7 +299,7 @@ class Panel {
   }
 
   frameView() {
-    const view = framing(this.model, this.clip, this.whole);
+    const view = framing(this.model, this.eyes, this.whole);
     this.camera.position.copy(view.position);
     this.camera.near = view.distance / 100;
     this.camera.far = view.distance * 100;
@@ -330,6 +429,18 @@ class Panel {
     return rotations;
   }
 
+  // The weights of the morph targets the clip moves at ``time``, by target name, where no eye joint turns
+  // (for the tests).
+  morphWeights(time) {
+    this.setPlaying(false);
+    this.seek(time);
+    const weights = {};
+    for (const mesh of animatedObjects(this.model, this.clip).meshes) {
+      for (const [name, i] of Object.entries(mesh.morphTargetDictionary)) weights[name] = mesh.morphTargetInfluences[i];
+    }
+    return weights;
+  }
+
   // The head canvas at ``time`` as 8-bit grey levels, every 2nd pixel of every 2nd row (for the tests):
   // the main view alone, drawn without the inset.
   pixels(time) {
@@ -372,7 +483,7 @@ class Panel {
     this.placeInset();
     const { x, y, w, h } = this.insetRect();
     const camera = this.insetCamera;
-    const eyes = faceOf(this.model, this.clip).points;
+    const eyes = faceOf(this.model, this.eyes).points;
     return {
       shown: this.insetToggle.checked,
       rect: [x, this.renderer.domElement.height - y - h, w, h],
@@ -416,6 +527,7 @@ window.gazeexportView = {
   errors,
   generate: (name, query) => panels[name].generate({ ...panels[name].query(), ...query }),
   eyeRotations: (name, time) => panels[name].eyeRotations(time),
+  morphWeights: (name, time) => panels[name].morphWeights(time),
   pixels: (name, time) => panels[name].pixels(time),
   insetPixels: (name, time) => panels[name].insetPixels(time),
   insetView: (name) => panels[name].insetView(),
