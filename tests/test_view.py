@@ -291,6 +291,7 @@ PAGE_PLAN = {
     "query": {"ocean": "HMLHL", "seed": "2", "duration": "4", "model": "events"},
     "times": PAGE_TIMES,
     "moveHead": [30, [0.05, 0.02, -0.03]],  # then the head turns 30 deg about up and moves 6 cm
+    "toggleAt": 1.0,  # and "Eyes" is unticked and ticked again, paused there
 }
 
 
@@ -387,3 +388,21 @@ def test_the_inset_shows_each_familys_eyes_close_up(family, page_report, request
     assert pixels.shape == (len(PAGE_TIMES), width * height)
     changed = [int(np.sum(np.abs(later - pixels[0]) > 8)) for later in pixels[1:]]
     assert min(changed) >= 80, (family, changed)  # the eyes turn (and blink) at readable size
+
+
+@pytest.mark.parametrize("family", ("reference", *PAGE_FAMILIES))
+def test_the_eyes_checkbox_hides_and_shows_the_inset(family, page_report, request):
+    rig = None if family == "reference" else request.getfixturevalue("page_characters")[family]
+    report, _ = page_report(rig)
+    toggle = report["toggle"]
+    assert report["insetDisabledBeforeClip"] and toggle["enabled"]  # "Eyes" works once a clip shows
+    main, inset = (np.array(toggle["redrawn"][drawn], float) for drawn in ("main", "inset"))
+    width, height = report["inset"]["rect"][2:]
+    border = np.ones((height + 4, width + 4), bool)  # the inset's rectangle and its 2 px border, row by row
+    border[2:-2, 2:-2] = False
+    assert np.all(inset[border.ravel()] == 255)  # a white frame round the close-up
+    assert np.sum(np.abs(inset - main) > 8) > 0.5 * main.size  # the close-up is not the main view's corner
+    states = toggle["states"]  # as the page opens, unticked by a click, ticked again by another
+    assert [(state["checked"], state["shown"]) for state in states] == [(True, True), (False, False), (True, True)]
+    for state, drawn in zip(states, (inset, main, inset)):  # unticked: the main view alone, frame and close-up gone
+        assert np.abs(np.array(state["pixels"], float) - drawn).max() <= 2, family

@@ -459,6 +459,16 @@ class Panel {
     return this.grey(x, this.renderer.domElement.height - y - h, w, h, 1);
   }
 
+  // The inset's rectangle and its border as 8-bit grey levels, every pixel, row by row from the top (for
+  // the tests): the canvas as the page's own frame last drew it, or redrawn now with the inset or without
+  // it (``inset`` true or false).
+  cornerPixels(inset) {
+    if (typeof inset === 'boolean') this.draw(inset);
+    const { x, y, w, h } = this.insetRect();
+    const b = INSET.BORDER;
+    return this.grey(x - b, this.renderer.domElement.height - y - h - b, w + 2 * b, h + 2 * b, 1);
+  }
+
   // Grey levels of the canvas's w x h pixels from (left, top), every ``step``th of every ``step``th row.
   grey(left, top, w, h, step) {
     const canvas = this.renderer.domElement;
@@ -530,6 +540,7 @@ window.gazeexportView = {
   morphWeights: (name, time) => panels[name].morphWeights(time),
   pixels: (name, time) => panels[name].pixels(time),
   insetPixels: (name, time) => panels[name].insetPixels(time),
+  cornerPixels: (name, inset) => panels[name].cornerPixels(inset),
   insetView: (name) => panels[name].insetView(),
   moveHead: (name, degrees, offset) => panels[name].moveHead(degrees, offset),
   message: (name) => ({ text: panels[name].message.textContent, error: panels[name].message.classList.contains('error') }),
