@@ -49,11 +49,11 @@ def head_share_deg(amplitude_deg: float) -> float:
     return HEAD_SLOPE * max(0.0, amplitude_deg - HEAD_FREE_DEG)
 
 
-def head_steps(targets_deg: np.ndarray) -> np.ndarray:
-    """(n, 2) yaw, pitch (deg) the head turns at each of n successive shifts towards ``targets_deg`` ((n, 2)
-    yaw, pitch), from rest (module docstring); their running sum is where it points during each hold."""
-    steps, now = np.zeros((len(targets_deg), 2)), np.zeros(2)
-    for k, target in enumerate(np.asarray(targets_deg, float)):
+def head_steps(targets: GazeTargets) -> np.ndarray:
+    """(n, 2) yaw, pitch (deg) the head turns at the shift to each of the n targets, taken in order from
+    rest (module docstring); their running sum is where it points during each target's hold."""
+    steps, now = np.zeros((len(targets), 2)), np.zeros(2)
+    for k, target in enumerate(np.column_stack(device_to_angles(targets.x, targets.y))):
         offset = target - now
         amplitude = float(np.hypot(*offset))
         step = offset * (head_share_deg(amplitude) / max(amplitude, 1e-9))
@@ -62,17 +62,12 @@ def head_steps(targets_deg: np.ndarray) -> np.ndarray:
     return steps
 
 
-def hold_headings(targets: GazeTargets) -> np.ndarray:
-    """(n, 2) yaw, pitch (deg) where the head points during each of the targets' holds, their shifts in order."""
-    return np.cumsum(head_steps(np.column_stack(device_to_angles(targets.x, targets.y))), axis=0)
-
-
-def head_angles(frames: int, shifts_s: np.ndarray, targets_deg: np.ndarray) -> np.ndarray:
-    """(frames, 2) head yaw, pitch (deg) at 60 Hz for shifts starting at ``shifts_s`` (s) towards
-    ``targets_deg`` ((n, 2) yaw, pitch of each new target), from rest."""
+def head_angles(frames: int, shifts_s: np.ndarray, steps_deg: np.ndarray) -> np.ndarray:
+    """(frames, 2) head yaw, pitch (deg) at 60 Hz, from rest, for turns of ``steps_deg`` ((k, 2), head_steps)
+    whose shifts start at ``shifts_s`` (k,) s."""
     times = np.arange(frames) / RATE_HZ
     head = np.zeros((frames, 2))
-    for start_s, step in zip(np.asarray(shifts_s, float), head_steps(targets_deg)):
+    for start_s, step in zip(np.asarray(shifts_s, float), steps_deg):
         turn = float(np.hypot(*step))
         if turn > 0.0:
             duration = HEAD_BASE_S + HEAD_S_PER_DEG * turn
@@ -92,12 +87,9 @@ def eyes_in_head(yaw_deg: np.ndarray, pitch_deg: np.ndarray, head_deg: np.ndarra
     return np.clip(eye_x, 0.0, 1.0), np.clip(eye_y, 0.0, 1.0)
 
 
-def turn_head(track: np.ndarray, shifts_s: np.ndarray, targets_xy: np.ndarray) -> np.ndarray:
+def turn_head(track: np.ndarray, shifts_s: np.ndarray, steps_deg: np.ndarray) -> np.ndarray:
     """(frames, 6) x, y (the eyes in the turned head), pupil, blink, head yaw, head pitch (deg) of a rendered
-    directed (frames, 4) ``track`` whose shifts start at ``shifts_s`` towards device points ``targets_xy``."""
-    targets = (
-        np.column_stack(device_to_angles(targets_xy[:, 0], targets_xy[:, 1])) if len(targets_xy) else np.zeros((0, 2))
-    )
-    head = head_angles(len(track), shifts_s, targets)
+    directed (frames, 4) ``track`` whose shifts start at ``shifts_s`` and turn the head by ``steps_deg``."""
+    head = head_angles(len(track), shifts_s, steps_deg)
     x, y = eyes_in_head(*device_to_angles(track[:, 0], track[:, 1]), head)
     return np.column_stack([x, y, track[:, 2], track[:, 3], head])

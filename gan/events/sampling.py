@@ -267,7 +267,8 @@ def track(
         events = spread_landings(drawn, direction.gaze_range)
     else:
         stream = EventStream(generator, fit.scale, label, rng, direction.gaze_range)
-        headings = head.hold_headings(direction.look_at.targets) if direction.head else None
+        steps = head.head_steps(direction.look_at.targets) if direction.head else None
+        headings = None if steps is None else np.cumsum(steps, axis=0)  # where the head points in each hold
         plan = directed.directed_events(stream, direction.look_at, frames / RATE_HZ, fit.motion, rng, headings)
         events = plan.events
     flags = blinks.sample(
@@ -278,9 +279,7 @@ def track(
     rendered = render.render(events, fit.motion, pupil, level, flags, rng, loop, held, not direction.head)
     if not direction.head:
         return rendered
-    targets = direction.look_at.targets
-    points = np.column_stack([targets.x, targets.y])[plan.shift_targets]
-    return head.turn_head(rendered, plan.shifts_s, points)
+    return head.turn_head(rendered, plan.shifts_s, steps[plan.shift_targets])
 
 
 def _blinks_per_minute(fit: EventModelFit, label: int, direction: Direction) -> float | None:
