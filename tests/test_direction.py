@@ -32,15 +32,14 @@ def blink_runs(tracks):
     return len(lengths) / minutes, lengths
 
 
-def test_defaults_are_the_model_as_it_is(model):
-    first, second = (
-        clips(model, Direction(), seeds=[3], seconds=20),
-        clips(model, Direction(gaze_range=1.0), seeds=[3], seconds=20),
-    )
+def test_neutral_controls_are_the_model_as_it_is(model):
+    """A factor of 1 on the blink rate, a gaze range of 1 and no pupil offset draw the same clip as no direction."""
     label = joint_class(tuple(parse_code(CODE)))
     plain = sample(model, label, 20.0, 3)
-    for track in (first[0], second[0]):
-        assert np.array_equal(track.x, plain.x) and np.array_equal(track.pupil_mm, plain.pupil_mm)
+    neutral = sample(model, label, 20.0, 3, direction=Direction(blink_rate=BlinkRate(factor=1.0), gaze_range=1.0))
+    for name in ("x", "y", "pupil_mm", "blink"):
+        assert np.array_equal(getattr(neutral, name), getattr(plain, name)), name
+    assert not np.array_equal(sample(model, label, 20.0, 3, direction=Direction(gaze_range=0.9)).x, plain.x)
 
 
 def test_blink_rate_per_minute_and_factor_keep_blink_durations(model):

@@ -65,8 +65,14 @@ def test_the_head_is_in_the_usd_and_the_track_csv(played):
     folder, clip, _ = played
     track = read_track_csv(folder / "head.csv")
     assert track.has_head and np.abs(track.head_yaw_deg).max() > 15
-    text = (folder / "head.usda").read_text()
-    assert '"Head", "Head/LeftEye", "Head/RightEye"' in text or "rel skel:animationSource" in text
+    from pxr import Usd, UsdSkel
+
+    stage = Usd.Stage.Open(str(folder / "head.usda"))
+    animation = next(UsdSkel.Animation(prim) for prim in stage.Traverse() if prim.IsA(UsdSkel.Animation))
+    joints = list(animation.GetJointsAttr().Get())
+    assert "Head" in joints
+    turned = animation.GetRotationsAttr().Get(4.0 * stage.GetTimeCodesPerSecond())[joints.index("Head")]
+    assert np.degrees(2 * np.arccos(min(1.0, abs(turned.GetReal())))) > 10  # the head is turned at 4 s
 
 
 def test_head_needs_targets_and_the_built_in_head(tmp_path, capsys):
