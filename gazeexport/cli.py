@@ -503,8 +503,9 @@ def main(argv: list[str] | None = None) -> int:
         message = error.format_message() if isinstance(error, click.ClickException) else str(error)
         click.echo(f"gazeexport: error: {message}", err=True)
         return 2
-    except click.exceptions.Abort:
-        return 1
+    except click.exceptions.Abort:  # Ctrl-C (click turns KeyboardInterrupt into Abort): the shell's 128 + SIGINT
+        click.echo("gazeexport: stopped", err=True)
+        return 130
     return result if isinstance(result, int) else 0
 
 

@@ -290,3 +290,25 @@ def test_output_names_near_the_limits_are_written_or_refused_in_one_line(tmp_pat
     assert main(["export", str(track_csv), "-o", str(deep)]) == 2
     err = capsys.readouterr().err
     assert "is longer than 4095 bytes" in err and err.count("\n") == 1
+
+
+def test_ctrl_c_stops_a_long_sample_at_once_and_leaves_nothing(tmp_path):
+    """SIGINT while a 2 h directed clip is sampled: exit 130 with one line, within seconds, and no file."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    targets = tmp_path / "targets.csv"
+    targets.write_text("time,x,y\n0,0.5,0.5\n3,0.2,0.4\n")
+    command = [sys.executable, "-m", "gazeexport", "sample", "--ocean", "HMLHL", "--duration", "2h"]
+    command += ["--look-at", str(targets), "-o", str(tmp_path / "long.glb"), "--format", "glb,usda,csv"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert process.stdout.readline().startswith("sampling 7200 s")  # it is at work
+    time.sleep(0.5)
+    process.send_signal(signal.SIGINT)
+    sent = time.monotonic()
+    _, err = process.communicate(timeout=30)
+    assert process.returncode == 130 and err.strip() == "gazeexport: stopped"
+    assert time.monotonic() - sent < 5
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["targets.csv"]  # no output, no temporary file
