@@ -8,7 +8,6 @@ catches a one-frame offset) and the weights must be the written ones within 0.02
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +19,7 @@ from gazeexport.core.hoppe import read_participant
 from gazeexport.core.rotation import quaternion_matrix
 from gazeexport.core.track import track_csv_bytes
 from helpers.probes import ANGLE_TOLERANCE_DEG, CLIENT_FORMATS, WEIGHT_TOLERANCE, export, probe
-from helpers.tracks import synthetic_track
+from helpers.tracks import head_track, synthetic_track
 from rigs import load_rig
 
 
@@ -103,10 +102,8 @@ def test_gltf_and_usd_agree_frame_by_frame_in_blender(usd, synthetic_files):
 
 @pytest.fixture(scope="module")
 def head_files(tmp_path_factory):
-    """A synthetic track whose head turns 25 deg and back and tips 10 deg, exported like the others."""
-    plain, folder = synthetic_track(duration_s=4.0), tmp_path_factory.mktemp("head")
-    phase = np.sin(np.pi * plain.time / plain.time[-1])
-    track = replace(plain, head_yaw_deg=25.0 * phase, head_pitch_deg=-10.0 * phase)
+    """head_track() exported like the others."""
+    track, folder = head_track(), tmp_path_factory.mktemp("head")
     (folder / "head.csv").write_bytes(track_csv_bytes(track))
     return track, export(folder, "head", str(folder / "head.csv"))
 

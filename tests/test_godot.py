@@ -17,7 +17,7 @@ from gazeexport.cli import main
 from gazeexport.retarget.avatar import load_avatar
 from gazeexport.retarget.motion import retarget
 from helpers.godot import IMPORT_SETTINGS, godot_errors, godot_probe, import_params, import_project, require_godot
-from helpers.tracks import synthetic_track, write_synthetic, write_track_csv
+from helpers.tracks import head_track, synthetic_track, write_synthetic, write_track_csv
 
 ANGLE_TOLERANCE_DEG = 0.5
 WEIGHT_TOLERANCE = 0.02
@@ -87,3 +87,17 @@ def test_godot_plays_a_retargeted_avatar(avatar_files, tmp_path):
     print("Godot, Ready Player Me avatar:", worst)
     assert worst["angle"] < ANGLE_TOLERANCE_DEG and worst["weight"] < WEIGHT_TOLERANCE, worst
     assert max(np.max(np.abs(w)) for targets in weights.values() for w in targets.values()) > 0.95
+
+
+def test_godot_turns_the_head(tmp_path):
+    """A track that turns the head plays in Godot with the Head bone's rotation as written, the eyes in it."""
+    require_godot()
+    folder = tmp_path / "files"
+    folder.mkdir()
+    _, curves = write_synthetic(folder, "head", formats=("glb",), track=head_track())
+    report = godot_probe(import_project(tmp_path / "project", [folder / "head.glb"]), "head.glb", "head", TIMES)
+    worst = godot_errors(report, FRAMES, curves.rotations, {"Eyelids": curves.weights, "Eyes": curves.weights})
+    print("Godot, turning head:", worst)
+    assert "Head" in curves.rotations and worst["angle"] < ANGLE_TOLERANCE_DEG, worst
+    middle = curves.rotations["Head"][FRAMES[len(FRAMES) // 2]]
+    assert np.degrees(2 * np.arccos(min(1.0, abs(middle[3])))) > 20  # the sampled frames see it turned

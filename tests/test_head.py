@@ -82,9 +82,7 @@ def test_head_needs_targets_and_the_built_in_head(tmp_path, capsys):
     assert "give --look-at too" in capsys.readouterr().err
     assert main([*base, "--look-at", str(tmp_path / "t.csv"), "-o", str(tmp_path / "b.glb")]) == 2
     assert "add --head" in capsys.readouterr().err  # 45 deg is beyond the eyes alone
-    assert main([*base, "--look-at", str(tmp_path / "t.csv"), "--head", "-o", str(tmp_path / "c.vrma")]) == 2
-    assert ".vrma keeps only the eyes' lookAt" in capsys.readouterr().err
-    assert not any(tmp_path.glob("*.glb")) and not any(tmp_path.glob("*.vrma"))
+    assert not any(tmp_path.glob("*.glb"))
 
 
 def test_the_documented_command_makes_valid_files(tmp_path, capsys):

@@ -8,15 +8,19 @@ import numpy as np
 import pytest
 
 from gazeexport.animation.animate import bake
+from gazeexport.animation.vrma_clip import read_vrma as read_back
 from gazeexport.cli import main
 from gazeexport.core.blink import blink_runs
+from gazeexport.core.gaze import angles_to_directions
+from gazeexport.core.track import track_csv_bytes
 from gazeexport.formats import glb
 from gazeexport.formats.accessors import read_accessor
+from gazeexport.formats.vrm_schema import REQUIRED_BONES
 from gazeexport.validate import khronos
 from gazeexport.validate.report import FileReport
 from helpers.avatars import angle_deg, truth_of
 from helpers.tools import CLIENTS, REPO, chromium_available, require
-from helpers.tracks import synthetic_track, write_track_csv
+from helpers.tracks import head_track, synthetic_track, write_track_csv
 
 ANGLE_TOLERANCE_DEG = 0.5
 """How far three-vrm may turn an eye from where its own lookAt turns it for the same gaze (the issue's bound)."""
@@ -80,6 +84,44 @@ def test_vrma_holds_the_gaze_as_lookat_and_the_blink_as_an_expression(clip):
     assert behaviour.closure.max() == pytest.approx(1.0)
 
 
+@pytest.fixture(scope="module")
+def head_clip(tmp_path_factory):
+    """head_track() exported to a .vrma with the command line."""
+    folder = tmp_path_factory.mktemp("vrma_head")
+    (folder / "head.csv").write_bytes(track_csv_bytes(head_track()))
+    assert main(["export", str(folder / "head.csv"), "-o", str(folder / "head.vrma")]) == 0
+    return folder / "head.vrma"
+
+
+def test_a_turning_head_is_the_humanoid_head_bone_and_nothing_else_moves(head_clip, clip):
+    """The head rides on the VRM humanoid's head bone in a T-pose skeleton of the bones VRM requires; only the
+    head is animated, so a body animation beside it keeps every other bone; the lookAt and blinks are as without."""
+    document, buffers = read_vrma(head_clip)
+    extension = document["extensions"]["VRMC_vrm_animation"]
+    bones = {name: ref["node"] for name, ref in extension["humanoid"]["humanBones"].items()}
+    assert set(bones) == set(REQUIRED_BONES)
+    for node in bones.values():  # the rest pose is the T-pose: no rotation, no scale
+        assert not {"rotation", "scale", "matrix"} & set(document["nodes"][node])
+    channels = document["animations"][0]["channels"]
+    moved = {c["target"]["node"] for c in channels} & set(bones.values())
+    assert moved == {bones["head"]}
+    assert [c["target"]["path"] for c in channels if c["target"]["node"] == bones["head"]] == ["rotation"]
+    # UniVRM's rule stays: the expression nodes come last, in channel order
+    names = [node["name"] for node in document["nodes"]]
+    assert names[-3:] == ["blink", "blinkLeft", "blinkRight"]
+    assert [c["target"]["node"] for c in channels][-3:] == [len(names) - 3, len(names) - 2, len(names) - 1]
+
+    track, behaviour = read_back(head_clip), bake(head_track(), 60.0)
+    expected = angles_to_directions(behaviour.head_yaw, behaviour.head_pitch)
+    played = angles_to_directions(track.head_yaw_deg, track.head_pitch_deg)
+    assert np.degrees(np.arccos(np.clip(np.sum(expected * played, axis=1), -1, 1))).max() < 0.01
+    assert track.head_yaw_deg.max() == pytest.approx(25.0, abs=0.1)
+    plain = read_back(clip)
+    assert plain.head_yaw_deg is None
+    np.testing.assert_allclose(track.x, plain.x, atol=1e-6)  # the lookAt is the gaze in the head, as before
+    np.testing.assert_array_equal(track.blink, plain.blink)
+
+
 def test_vrma_passes_the_khronos_validator(clip):
     reason = khronos.unavailable_reason()
     require(reason is None, f"the Khronos glTF-Validator ({reason})")
@@ -88,9 +130,12 @@ def test_vrma_passes_the_khronos_validator(clip):
     assert report.count("error") == 0 and report.count("warning") == 0, report.text()
 
 
-def test_validate_command_takes_a_vrma(clip, capsys):
+def test_validate_command_takes_a_vrma(clip, head_clip, capsys):
     assert main(["validate", str(clip)]) == 0
     assert "lookAt.rotation" in capsys.readouterr().out
+    assert main(["validate", str(head_clip)]) == 0
+    said = capsys.readouterr().out
+    assert "0 errors, 0 warnings" in said and "15 human bones" in said and "head.rotation" in said
 
 
 def test_bad_vrma_options_get_one_line_and_nothing_written(tmp_path, capsys):
@@ -164,6 +209,7 @@ def test_three_vrm_plays_the_vrma_as_its_own_lookat_and_blinks(family, avatar_fi
     report = play(avatar, out.with_suffix(".vrma"), [float(behaviour.times[f]) for f in frames], looks)
     assert report["meta_version"] == family[-1]
     assert not [line for line in report["console"] if line.startswith("console.error")], report["console"]
+    assert report["animated_bones"] == []  # no head turn: the clip leaves every bone to the app
     truth = truth_of(avatar)
     head = np.stack([truth["left"], truth["up"], truth["forward"]])  # scene -> the avatar's left, up, forward
     worst, turned, weights = 0.0, 0.0, {"middle": [], "away": []}
@@ -187,3 +233,27 @@ def test_three_vrm_plays_the_vrma_as_its_own_lookat_and_blinks(family, avatar_fi
     assert turned > 1.0  # the eyes really moved (the avatars map 90 deg of gaze onto 8-10 deg of eye)
     assert len(weights["middle"]) == 2 and min(weights["middle"]) >= CLOSED
     assert len(weights["away"]) > 10 and max(weights["away"]) <= OPEN
+
+
+@pytest.mark.parametrize("family", ["vrm0", "vrm1"])
+def test_three_vrm_turns_the_avatars_head_with_the_eyes_in_it(family, avatar_files, head_clip):
+    """three-vrm plays the .vrma's head bone on the avatar: the head points where the track's head turn says
+    (in the avatar's own left, up and forward), and the eyes sit in the turned head as its own lookAt puts them."""
+    avatar, behaviour = avatar_files[family], bake(head_track(), 60.0)
+    frames = [0, 60, 120, 180, len(behaviour.times) - 1]
+    looks = [[float(behaviour.yaw[f]), float(-behaviour.pitch[f])] for f in frames]  # three-vrm's pitch is + down
+    report = play(avatar, head_clip, [float(behaviour.times[f]) for f in frames], looks)
+    assert not [line for line in report["console"] if line.startswith("console.error")], report["console"]
+    assert report["animated_bones"] == ["head"]  # a body animation played beside it keeps every other bone
+    truth = truth_of(avatar)
+    axes = np.stack([truth["left"], truth["up"], truth["forward"]])  # the avatar's left, up, forward -> scene
+    head_error = eye_error = 0.0
+    for frame, sample in zip(frames, report["samples"]):
+        expected = angles_to_directions(behaviour.head_yaw[[frame]], behaviour.head_pitch[[frame]])[0] @ axes
+        head_error = max(head_error, angle_deg(sample["head"], expected))
+        for side in ("left", "right"):
+            eye_error = max(eye_error, angle_deg(sample["eyes_in_head"][side], sample["reference_eyes"][side]))
+    print(f"{family}: {report['client']}: head off by {head_error:.3f} deg, eyes in it by {eye_error:.3f} deg")
+    assert head_error <= ANGLE_TOLERANCE_DEG and eye_error <= ANGLE_TOLERANCE_DEG
+    turned = report["samples"][2]["head"]  # mid-clip: 25 deg to the avatar's left and 10 deg down
+    assert angle_deg(turned, truth["forward"]) > 20 and np.dot(turned, truth["left"]) > 0.3

@@ -153,8 +153,7 @@ def eyes_to_track(
     if head is not None:
         if len(head) != len(times):
             raise ValueError(f"{len(head)} head rotations for {len(times)} keys")
-        ahead = forward_of(head)
-        turned = (np.degrees(np.arctan2(ahead[:, 0], ahead[:, 2])), np.degrees(np.arcsin(np.clip(ahead[:, 1], -1, 1))))
+        turned = turn_of(head)
     return GazeTrack(np.asarray(times, np.float64), x, y, np.clip(pupil, *PUPIL_RANGE_MM), covered(closure), *turned)
 
 
@@ -162,6 +161,12 @@ def forward_of(quaternions: np.ndarray) -> np.ndarray:
     """(N, 3) where (N, 4) x, y, z, w rotations turn +Z."""
     x, y, z, w = np.asarray(quaternions, np.float64).T
     return np.stack([2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)], axis=1)
+
+
+def turn_of(head: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(yaw, pitch) degrees of a head's (N, 4) x, y, z, w look rotations from rest (+ yaw: toward its left)."""
+    ahead = forward_of(head)
+    return np.degrees(np.arctan2(ahead[:, 0], ahead[:, 2])), np.degrees(np.arcsin(np.clip(ahead[:, 1], -1, 1)))
 
 
 def device_of(forward: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

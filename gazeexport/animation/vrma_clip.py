@@ -6,8 +6,10 @@ The first animation (the one VRM runtimes load) is read, through the extension's
 ``blinkLeft`` and ``blinkRight`` preset expressions' weights (their nodes' translation.x, clamped
 to [0, 1] as runtimes do) close the lids, each eye by blink + its own side's weight (at most 1),
 and a frame is a blink while the mean closure covers the pupil, as clip.py reads the reference
-head's lids. A .vrma holds no pupil. Expression keys are read at the lookAt's key times (linear
-interpolation; a missing expression never closes the lids); CUBICSPLINE samplers are refused.
+head's lids. The humanoid's ``head`` bone, where the file animates its rotation, is the head's turn (the
+track's head columns; the lookAt is then the gaze in the turned head), read at the lookAt's key times. A .vrma
+holds no pupil. Expression keys are read at the lookAt's key times (linear interpolation; a missing expression
+never closes the lids); CUBICSPLINE samplers are refused.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from gazeexport.formats.accessors import AccessorReader
 from gazeexport.formats.gltf_files import load_gltf
 from gazeexport.formats.gltf_schema import Sampler, check_document, typed
 
-from .clip import covered, device_of, forward_of
+from .clip import covered, device_of, forward_of, turn_of
 
 BLINKS = ("blink", *(f"blink{side}" for side in EYE_SIDES.values()))
 """The preset expressions that close the lids: both eyes, then each side's."""
@@ -34,12 +36,15 @@ BLINKS = ("blink", *(f"blink{side}" for side in EYE_SIDES.values()))
 
 @dataclass(frozen=True)
 class LookTrack:
-    """A .vrma's trace: ``time`` (N,) s, ``x`` and ``y`` device space in [0, 1], ``blink`` (N,) 0 or 1."""
+    """A .vrma's trace: ``time`` (N,) s, ``x`` and ``y`` device space in [0, 1], ``blink`` (N,) 0 or 1;
+    ``head_yaw_deg``, ``head_pitch_deg`` (N,) the head's turn where the file turns it, else None."""
 
     time: np.ndarray
     x: np.ndarray
     y: np.ndarray
     blink: np.ndarray
+    head_yaw_deg: np.ndarray | None = None
+    head_pitch_deg: np.ndarray | None = None
 
 
 def read_vrma(path: Path) -> LookTrack:
@@ -84,7 +89,22 @@ def _trace(document: dict, reader: AccessorReader) -> LookTrack:
             weights[name] = np.clip(np.interp(times, keys, values[:, 0]), 0.0, 1.0)
     both = weights.get("blink", np.zeros(len(times)))
     closure = np.mean([np.minimum(1.0, both + weights.get(f"blink{side}", 0.0)) for side in EYE_SIDES.values()], axis=0)
-    return LookTrack(times, x, y, covered(closure))
+    return LookTrack(times, x, y, covered(closure), *_head_turn(parts, reader, samplers, times, where))
+
+
+def _head_turn(parts: vs.AnimationParts, reader: AccessorReader, samplers: dict, times: np.ndarray, where: str):
+    """(yaw, pitch) degrees of the humanoid head bone's rotation at ``times``, (None, None) where none turns;
+    ValueError where its keys are not the lookAt's."""
+    if parts.humanoid is UNSET:
+        return None, None
+    bones = typed(parts.humanoid, vs.AnimationHumanoid, f"{where}.humanoid").human_bones
+    head = typed(bones["head"], vs.NodeRef, f"{where}.humanoid.humanBones.head") if "head" in bones else None
+    if head is None or (head.node, "rotation") not in samplers:
+        return None, None
+    keys, rotations = _keys(reader, samplers[head.node, "rotation"])
+    if len(keys) != len(times) or np.any(np.abs(keys - times) > 1e-6):
+        raise ValueError("its head bone's keys are not at the lookAt's key times")
+    return turn_of(rotations)
 
 
 def _keys(reader: AccessorReader, sampler: Sampler) -> tuple[np.ndarray, np.ndarray]:

@@ -362,11 +362,9 @@ def _contents(
 
 
 def _check_head(paths: dict[str, Path]) -> None:
-    """InputError for an output that cannot turn the head yet: a character's copy, a .vrma."""
+    """InputError for an output that cannot turn the head yet: a character's copy."""
     if "avatar" in paths:
         raise InputError("a turning head (--head, or a track's head columns) is written on the built-in rigs only")
-    if "vrma" in paths:
-        raise InputError("a turning head is written in glTF and USD; .vrma keeps only the eyes' lookAt: leave vrma out")
 
 
 def sample_files(clip: Clip, character: CharacterChoice, motion: Motion, formats: str | None = None):

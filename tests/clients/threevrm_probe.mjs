@@ -19,12 +19,16 @@
 // Prints one JSON object on stdout:
 //   {"client": "three-vrm <v> + three-vrm-animation <v>, three.js r<N> in Chromium <v>",
 //    "meta_version": "0" | "1", "console": [warnings and errors the page logged],
-//    "samples": [{"time": t, "eyes": {"left": [x,y,z], "right": [x,y,z]},
-//                 "reference_eyes": {...}, "look_at": [yaw, pitch],
+//    "animated_bones": [the humanoid bones the clip made by createVRMAnimationClip has tracks for],
+//    "samples": [{"time": t, "eyes": {"left": [x,y,z], "right": [x,y,z]}, "eyes_in_head": {...},
+//                 "head": [x,y,z], "reference_eyes": {...}, "look_at": [yaw, pitch],
 //                 "expressions": {"blink": w, "blinkLeft": w, "blinkRight": w}}, ...]}
 // eyes: each raw eye bone's world direction, its world rotation applied to the bone-local vector
 //   that pointed along the avatar's face front (lookAt.getLookAtWorldDirection) at rest; unit
-//   vectors in the scene's axes. look_at: the played instance's vrm.lookAt yaw and pitch (degrees).
+//   vectors in the scene's axes. head: the raw head bone's world direction, taken alike. eyes_in_head:
+//   the eyes' directions turned back by the head bone's world rotation from its rest (the eyes as the
+//   head carries them; the eyes themselves while the head is at rest).
+//   look_at: the played instance's vrm.lookAt yaw and pitch (degrees).
 // expressions: vrm.expressionManager.getValue(name), null for an expression the avatar lacks.
 // Errors (bad arguments, load failure, page errors, 60 s timeout) go to stderr, exit code 1.
 
@@ -102,12 +106,23 @@ async function playInPage({ times, looks, fps }) {
       const local = front.clone().applyQuaternion(bone.getWorldQuaternion(new THREE.Quaternion()).invert());
       eyes[side] = { bone, local };
     }
-    const direction = () => {
+    const head = vrm.humanoid.getRawBoneNode('head');
+    const headRest = head.getWorldQuaternion(new THREE.Quaternion());
+    const headFront = front.clone().applyQuaternion(headRest.clone().invert());
+    const pose = () => {
       vrm.scene.updateMatrixWorld(true);
-      return Object.fromEntries(Object.entries(eyes).map(([side, { bone, local }]) =>
-        [side, local.clone().applyQuaternion(bone.getWorldQuaternion(new THREE.Quaternion())).toArray()]));
+      const headNow = head.getWorldQuaternion(new THREE.Quaternion());
+      const back = headNow.clone().multiply(headRest.clone().invert()).invert(); // undoes the head's turn
+      const eyeDirections = Object.fromEntries(Object.entries(eyes).map(([side, { bone, local }]) =>
+        [side, local.clone().applyQuaternion(bone.getWorldQuaternion(new THREE.Quaternion()))]));
+      return {
+        eyes: Object.fromEntries(Object.entries(eyeDirections).map(([side, v]) => [side, v.toArray()])),
+        eyes_in_head: Object.fromEntries(Object.entries(eyeDirections).map(([side, v]) =>
+          [side, v.clone().applyQuaternion(back).toArray()])),
+        head: headFront.clone().applyQuaternion(headNow).toArray(),
+      };
     };
-    return { vrm, direction };
+    return { vrm, pose };
   }
   const played = await loadAvatar();
   const reference = await loadAvatar();
@@ -116,7 +131,8 @@ async function playInPage({ times, looks, fps }) {
   proxy.name = 'lookAtQuaternionProxy';
   played.vrm.scene.add(proxy);
   const mixer = new THREE.AnimationMixer(played.vrm.scene);
-  mixer.clipAction(vrma.createVRMAnimationClip(animation, played.vrm)).play();
+  const clip = vrma.createVRMAnimationClip(animation, played.vrm);
+  mixer.clipAction(clip).play();
 
   const dt = 1 / fps;
   const samples = [];
@@ -133,10 +149,14 @@ async function playInPage({ times, looks, fps }) {
     reference.vrm.update(dt);
     const expressions = Object.fromEntries(['blink', 'blinkLeft', 'blinkRight'].map((name) =>
       [name, played.vrm.expressionManager.getValue(name)]));
-    samples.push({ time, eyes: played.direction(), reference_eyes: reference.direction(),
-      look_at: [played.vrm.lookAt.yaw, played.vrm.lookAt.pitch], expressions });
+    const seen = played.pose();
+    samples.push({ time, eyes: seen.eyes, eyes_in_head: seen.eyes_in_head, head: seen.head,
+      reference_eyes: reference.pose().eyes, look_at: [played.vrm.lookAt.yaw, played.vrm.lookAt.pitch], expressions });
   });
-  return { revision: THREE.REVISION, meta_version: played.vrm.meta.metaVersion, samples };
+  const bones = Object.fromEntries(Object.keys(played.vrm.humanoid.humanBones).map((name) =>
+    [played.vrm.humanoid.getNormalizedBoneNode(name)?.name, name]));
+  const animated = [...new Set(clip.tracks.map((track) => bones[track.name.split('.')[0]]).filter(Boolean))];
+  return { revision: THREE.REVISION, meta_version: played.vrm.meta.metaVersion, animated_bones: animated, samples };
 }
 
 async function version(name) {
@@ -156,8 +176,8 @@ async function run(args, held) {
   const result = await page.evaluate(playInPage, { times: args.times, looks: args.looks, fps: args.fps });
   const client = `three-vrm ${await version('@pixiv/three-vrm')} + three-vrm-animation ` +
     `${await version('@pixiv/three-vrm-animation')}, three.js r${result.revision} in Chromium ${browser.version()}`;
-  const { meta_version, samples } = result;
-  process.stdout.write(JSON.stringify({ client, meta_version, console: logged, samples }) + '\n');
+  const { meta_version, animated_bones, samples } = result;
+  process.stdout.write(JSON.stringify({ client, meta_version, console: logged, animated_bones, samples }) + '\n');
 }
 
 const held = {};

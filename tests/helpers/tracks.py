@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,13 @@ def synthetic_track(duration_s: float = 4.0, rate: float = 60.0, seed: int = 0) 
     return GazeTrack(time, x, y, pupil, blink)
 
 
+def head_track() -> GazeTrack:
+    """synthetic_track() with a head that turns 25 deg to its left and back and tips 10 deg down."""
+    plain = synthetic_track()
+    phase = np.sin(np.pi * plain.time / plain.time[-1])
+    return replace(plain, head_yaw_deg=25.0 * phase, head_pitch_deg=-10.0 * phase)
+
+
 def write_track_csv(folder: Path, name: str = "track.csv") -> Path:
     """synthetic_track() as our track CSV, folder / name."""
     path = Path(folder) / name
@@ -28,14 +36,15 @@ def write_track_csv(folder: Path, name: str = "track.csv") -> Path:
     return path
 
 
-def write_synthetic(folder: Path, name: str = "gaze", formats=("glb", "gltf")):
-    """Animate synthetic_track() on the reference head and write it with our writers; (rig, curves)."""
+def write_synthetic(folder: Path, name: str = "gaze", formats=("glb", "gltf"), track: GazeTrack | None = None):
+    """Animate ``track`` (default synthetic_track()) on the reference head and write it with our writers;
+    (rig, curves)."""
     from gazeexport.animation.animate import animate
     from gazeexport.core.atomic import write_files
     from gazeexport.writers import WRITERS
     from rigs import load_rig
 
-    rig, track = load_rig("reference"), synthetic_track()
+    rig, track = load_rig("reference"), track or synthetic_track()
     curves = animate(track, rig)
     for fmt in formats:
         write_files(WRITERS[fmt](folder / f"{name}.{fmt}", track, curves, rig, False))
