@@ -154,3 +154,29 @@ def test_cli_anim_only_rules(tmp_path, capsys):
     assert "--anim-only writes USD layers only" in capsys.readouterr().err
     assert main(["export", str(track), "-o", str(tmp_path / "a.usdc"), "--anim-only"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.usdc", "t.csv"]
+
+
+def test_a_rigs_later_usda_is_the_whole_file_spliced(tmp_path, monkeypatch):
+    """The second and later .usda on a rig splice the rig's kept prims into the clip's own animation: the bytes
+    equal the whole file written from scratch, for clips of other lengths, gaze, blinks and a turning head."""
+    from dataclasses import replace
+
+    from gazeexport.writers import usd
+
+    rig = load_rig("reference")
+    first = synthetic_track()
+    later = [
+        synthetic_track(duration_s=2.5, seed=3),
+        replace(first, head_yaw_deg=20.0 * np.sin(first.time), head_pitch_deg=np.zeros(len(first.time))),
+    ]
+    monkeypatch.setattr(usd, "_RIG_TEXTS", {})
+    usd_bytes(tmp_path / "a.usda", animate(first, rig), rig)
+    assert usd._RIG_TEXTS[id(rig)][1] is not None  # the check passed: the rig's text is kept
+    for track in later:
+        curves = animate(track, rig)
+        spliced = usd_bytes(tmp_path / "b.usda", curves, rig)
+        whole_rig = load_rig("reference")  # another object: written whole, not spliced
+        assert usd._usda_text(curves, whole_rig) is None
+        assert spliced == usd_bytes(tmp_path / "b.usda", curves, whole_rig)
+    usd._RIG_TEXTS.clear()
+    assert usd._rig_text("#usda 1.0\n", animate(first, rig), rig) is None  # a text it cannot rebuild is not kept

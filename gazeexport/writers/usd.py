@@ -15,6 +15,11 @@ The anim-only layer holds just ``/Character/Gaze`` and an ``over`` of the Skelet
 it, for a character with the same paths to sublayer or reference.
 Time samples go straight into the layer (``Sdf.Layer.SetTimeSample``, one array per frame and
 attribute) inside one ``Sdf.ChangeBlock``, so USD sends no change notices per sample.
+
+A .usda's skeleton, looks and meshes are the same text for every clip on a rig, and writing them is most of
+a clip's time (1.6 of a 60 s clip's 2.4 MB). So the first .usda on a rig is written whole and that text is
+kept (``_rig_text``, checked to rebuild the whole file exactly, else never used); every later clip on the
+rig authors only its animation and stage metadata and gets the rig's text spliced in where OpenUSD put it.
 """
 
 from __future__ import annotations
@@ -152,10 +157,55 @@ def _fill_stage(stage: Usd.Stage, curves: Curves, rig: Rig, anim_only: bool) -> 
     _stage_metadata(stage, curves)
 
 
+OPENING = 'def SkelRoot "Character"\n{\n'
+"""Where a whole .usda's root prim opens: the rig's prims follow it."""
+ANIMATION_OPENING = '    def SkelAnimation "Gaze"'
+"""Where the rig's prims end in a whole .usda: the animation is the root's last child."""
+_RIG_TEXTS: dict[int, tuple[Rig, str | None]] = {}  # id(rig) -> (rig, its prims' .usda text or None)
+MAX_RIG_TEXTS = 8
+
+
+def _animation_text(curves: Curves, rig: Rig) -> str:
+    """A .usda of the root, the clip's animation and the stage metadata alone."""
+    stage = Usd.Stage.CreateInMemory()
+    UsdSkel.Root.Define(stage, ROOT)
+    _write_animation(stage, curves, rig)
+    _stage_metadata(stage, curves)
+    return stage.GetRootLayer().ExportToString()
+
+
+def _rig_text(whole: str, curves: Curves, rig: Rig) -> str | None:
+    """The rig's prims as they stand in ``whole`` (a whole .usda of ``curves`` on ``rig``), or None where splicing
+    them into the clip's _animation_text does not give ``whole`` back exactly."""
+    start, end = whole.find(OPENING), whole.find(ANIMATION_OPENING)
+    if start < 0 or end < start:
+        return None
+    text = whole[start + len(OPENING) : end]
+    return text if _animation_text(curves, rig).replace(OPENING, OPENING + text, 1) == whole else None
+
+
+def _usda_text(curves: Curves, rig: Rig) -> str | None:
+    """The whole .usda from the rig's kept text (module docstring), or None before it is kept or where it
+    cannot be."""
+    kept = _RIG_TEXTS.get(id(rig))
+    if kept is None or kept[0] is not rig or kept[1] is None:
+        return None
+    return _animation_text(curves, rig).replace(OPENING, OPENING + kept[1], 1)
+
+
+def _keep_rig_text(whole: str, curves: Curves, rig: Rig) -> None:
+    if len(_RIG_TEXTS) >= MAX_RIG_TEXTS:
+        _RIG_TEXTS.clear()
+    _RIG_TEXTS[id(rig)] = (rig, _rig_text(whole, curves, rig))
+
+
 def usd_bytes(path: Path, curves: Curves, rig: Rig, anim_only: bool = False) -> bytes:
     """The file's bytes for path's extension: .usda, .usdc, or .usdz (packaged by UsdUtils)."""
     suffix = path.suffix.lower()
     layer_suffix = ".usdc" if suffix == ".usdz" else suffix
+    spliced = _usda_text(curves, rig) if suffix == ".usda" and not anim_only else None
+    if spliced is not None:
+        return spliced.encode()
     with tempfile.TemporaryDirectory(prefix="gazeexport-usd-") as folder:
         # saved under a short name: OpenUSD saves through a temporary file whose longer name an output name
         # near the 255-byte limit would overflow; a .usdz's entry then takes the output's name (a rename)
@@ -164,5 +214,8 @@ def usd_bytes(path: Path, curves: Curves, rig: Rig, anim_only: bool = False) -> 
         _fill_stage(stage, curves, rig, anim_only)
         stage.GetRootLayer().Save()
         if suffix != ".usdz":
-            return saved.read_bytes()
+            written = saved.read_bytes()
+            if suffix == ".usda" and not anim_only and id(rig) not in _RIG_TEXTS:
+                _keep_rig_text(written.decode(), curves, rig)
+            return written
         return usdz_bytes(saved.rename(saved.with_name(path.with_suffix(layer_suffix).name)), path.name)
