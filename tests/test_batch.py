@@ -175,12 +175,15 @@ def test_a_killed_batch_keeps_every_finished_row_and_resumes_the_rest(tmp_path, 
     rows = "".join(f"clip{k},HMLHL,10m,{k},glb,\n" for k in range(8))
     manifest, out = write(tmp_path, "name,ocean,duration,seed,format,loop\n" + rows), tmp_path / "out"
     command = [sys.executable, "-m", "gazeexport", "batch", str(manifest), "-o", str(out), "--jobs", "2"]
+    semaphores = set(Path("/dev/shm").glob("sem.mp-*"))
     batch = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 120
     while _recorded_lines(out) < 2 and time.monotonic() < deadline:
         time.sleep(0.02)
-    os.killpg(batch.pid, signal.SIGKILL)  # the batch and its workers, at once
+    os.killpg(batch.pid, signal.SIGKILL)  # the batch, its workers and multiprocessing's resource tracker, at once
     batch.wait(timeout=30)
+    for left in set(Path("/dev/shm").glob("sem.mp-*")) - semaphores:  # what only that tracker would have removed
+        left.unlink(missing_ok=True)
     recorded = record_of(out)
     assert 2 <= len(recorded) < 8 and all("outputs" in record for record in recorded.values())
     for record in recorded.values():
