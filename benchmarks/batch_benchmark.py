@@ -59,15 +59,17 @@ class Way:
 
 
 def command(tree: Path, *arguments: str) -> tuple[list[str], dict[str, str]]:
-    """The gazeexport command line and environment that run ``tree``'s code (its gazeexport, gan and rigs)."""
+    """The gazeexport command line and environment that run ``tree``'s code (its gazeexport, gan and rigs), run
+    with ``tree`` as the working folder: ``python -m`` puts the working folder before PYTHONPATH, so run from
+    another checkout it would import that checkout's code instead."""
     return [sys.executable, "-m", "gazeexport", *arguments], {**os.environ, "PYTHONPATH": str(tree)}
 
 
 def timed(tree: Path, *arguments: str) -> float:
-    """Seconds one gazeexport command of ``tree`` takes, start-up included."""
+    """Seconds one gazeexport command of ``tree`` takes, start-up included (paths in ``arguments`` absolute)."""
     line, environment = command(tree, *arguments)
     start = time.perf_counter()
-    subprocess.run(line, check=True, capture_output=True, env=environment)
+    subprocess.run(line, check=True, capture_output=True, env=environment, cwd=tree)
     return time.perf_counter() - start
 
 
