@@ -276,6 +276,7 @@ def sample(
 ) -> None:
     """Sample personality-driven eye behaviour from the trained models and write it as animation files."""
     from gazeexport import jobs
+    from gazeexport.core.direction import direction_from
 
     seconds, seed_value = parse_duration(duration), parse_seed(seed)
     jobs.sample(
@@ -285,33 +286,13 @@ def sample(
             seed_value,
             chosen,
             loop,
-            _direction(look_at, attention, head, blink_rate, gaze_range, pupil_offset),
+            direction_from(look_at, attention, head, blink_rate, gaze_range, pupil_offset),
         ),
         _character(rig_name, profile, maps, character, lids_only),
         jobs.Outputs(output, formats, force, flatten=flatten, plot=plot),
         jobs.Motion(fps, focus_distance, not no_filter),
         click.echo,
     )
-
-
-def _direction(
-    look_at: Path | None,
-    attention: float | None,
-    head: bool,
-    blink_rate: str | None,
-    gaze_range: float,
-    pupil_offset: float,
-):
-    """The sample's art direction (gazeexport.core.direction.Direction) from its options."""
-    from gazeexport.core.direction import BlinkRate, Direction
-    from gazeexport.core.targets import DEFAULT_ATTENTION, LookAt, read_look_at_csv
-
-    if look_at is None and attention is not None:
-        raise InputError("--attention is the share of time on a --look-at target: give --look-at too")
-    share = DEFAULT_ATTENTION if attention is None else attention
-    targets = None if look_at is None else LookAt(read_look_at_csv(look_at), share)
-    rate = None if blink_rate is None else BlinkRate.parse(blink_rate)
-    return Direction(targets, rate, gaze_range, pupil_offset, head)
 
 
 @cli.command()

@@ -445,3 +445,76 @@ def test_a_folder_no_batch_made_is_written_into_only_with_force(tmp_path, capsys
     (out / "mine.glb").write_bytes(b"edited")
     assert main(["batch", str(manifest), "-o", str(out)]) == 0
     assert (out / "mine.glb").read_bytes() == made
+
+
+DIRECTED_TARGETS = "time,x,y\n0.5,0.3,0.5\n2.0,0.7,0.4\n"
+
+
+def test_direction_columns_write_what_sample_writes_with_those_options(tmp_path, capsys):
+    """look_at (relative to the manifest), attention, head, blink_rate, gaze_range and pupil_offset are sample's
+    options: each row writes sample's bytes for them, and a row without them what it wrote before."""
+    (tmp_path / "targets").mkdir()
+    (tmp_path / "targets" / "t.csv").write_text(DIRECTED_TARGETS)
+    manifest = (
+        "name,ocean,duration,seed,format,look_at,attention,head,blink_rate,gaze_range,pupil_offset\n"
+        "held,HMLHL,3s,2,glb,targets/t.csv,0.9,true,0.5x,,\n"
+        "toned,LHMLH,3s,1,glb,,,,12/min,0.6,1.5\n"
+        "plain,MMMMM,2s,0,glb,,,,,,\n"
+    )
+    assert main(["batch", str(write(tmp_path, manifest)), "-o", str(tmp_path / "out"), "--jobs", "1"]) == 0
+    sampled = tmp_path / "sampled"
+    sampled.mkdir()
+    base = ["sample", "--duration", "3s", "--format", "glb"]
+    targets = ["--look-at", str(tmp_path / "targets" / "t.csv"), "--attention", "0.9", "--head", "--blink-rate", "0.5x"]
+    assert main([*base, "--ocean", "HMLHL", "--seed", "2", *targets, "-o", str(sampled / "held")]) == 0
+    toned = ["--blink-rate", "12/min", "--gaze-range", "0.6", "--pupil-offset", "1.5"]
+    assert main([*base, "--ocean", "LHMLH", "--seed", "1", *toned, "-o", str(sampled / "toned")]) == 0
+    plain = ["sample", "--ocean", "MMMMM", "--duration", "2s", "--format", "glb", "-o", str(sampled / "plain")]
+    assert main(plain) == 0
+    assert made(tmp_path / "out") == made(sampled)
+    record = record_of(tmp_path / "out")
+    assert set(record["plain"]["arguments"]) == {"name", "ocean", "duration_s", "seed", "rig", "formats", "loop"}
+    assert record["held"]["arguments"]["look_at_sha256"] == hashlib.sha256(DIRECTED_TARGETS.encode()).hexdigest()
+
+
+def test_a_changed_targets_file_remakes_its_row_on_resume(tmp_path, capsys):
+    (tmp_path / "t.csv").write_text(DIRECTED_TARGETS)
+    manifest = write(tmp_path, "name,ocean,duration,look_at,format\nheld,HMLHL,3s,t.csv,glb\nfree,HMLHL,3s,,glb\n")
+    command = ["batch", str(manifest), "-o", str(tmp_path / "out"), "--jobs", "1"]
+    assert main(command) == 0
+    before = made(tmp_path / "out")
+    (tmp_path / "t.csv").write_text(DIRECTED_TARGETS.replace("0.7,0.4", "0.2,0.6"))
+    capsys.readouterr()
+    assert main(command) == 0
+    assert "2 rows: 1 already done, 1 to make" in capsys.readouterr().out
+    after = made(tmp_path / "out")
+    assert after["free.glb"] == before["free.glb"] and after["held.glb"] != before["held.glb"]
+
+
+def test_a_bad_direction_is_its_rows_reason_and_the_rest_go_on(tmp_path, capsys):
+    (tmp_path / "t.csv").write_text(DIRECTED_TARGETS)
+    manifest = (
+        "name,ocean,duration,look_at,attention,head,blink_rate,gaze_range,pupil_offset,format\n"
+        "a,HMLHL,2s,,0.5,,,,,glb\n"  # attention without targets
+        "b,HMLHL,2s,,,true,,,,glb\n"  # a head without targets
+        "c,HMLHL,2s,,,,90/min,,,glb\n"
+        "d,HMLHL,2s,,,,,3,,glb\n"
+        "e,HMLHL,2s,,,,,,lots,glb\n"
+        "f,HMLHL,2s,missing.csv,,,,,,glb\n"
+        "g,HMLHL,2s,t.csv,,maybe,,,,glb\n"
+        "ok,HMLHL,2s,t.csv,,,,,,glb\n"
+    )
+    assert main(["batch", str(write(tmp_path, manifest)), "-o", str(tmp_path / "out"), "--jobs", "1"]) == 1
+    out = capsys.readouterr().out
+    for line, reason in (
+        (2, "give --look-at too"),
+        (3, "give --look-at too"),
+        (4, "above 60 blinks a minute"),
+        (5, "--gaze-range is a factor"),
+        (6, "pupil_offset 'lots' is not a number"),
+        (7, "look_at file missing.csv does not exist"),
+        (8, "head 'maybe' must be true or false"),
+    ):
+        (said,) = [text for text in out.splitlines() if f"manifest line {line}: " in text]
+        assert reason in said, (line, reason, said)
+    assert sorted(made(tmp_path / "out")) == ["ok.glb"]

@@ -19,9 +19,10 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from pathlib import Path
 
 from .errors import InputError
-from .targets import LookAt
+from .targets import DEFAULT_ATTENTION, LookAt, read_look_at_csv
 
 MAX_BLINKS_PER_MIN = 60.0  # people blink about 5 to 60 times a minute
 MAX_BLINK_FACTOR = 4.0
@@ -81,3 +82,22 @@ class Direction:
     def shapes_motion(self) -> bool:
         """Whether it changes what only the event model's renderer can change (gaze range, pupil, targets)."""
         return self.look_at is not None or self.gaze_range != 1.0 or self.pupil_offset_mm != 0.0
+
+
+def direction_from(
+    look_at: Path | None = None,
+    attention: float | None = None,
+    head: bool = False,
+    blink_rate: str | None = None,
+    gaze_range: float = 1.0,
+    pupil_offset_mm: float = 0.0,
+) -> Direction:
+    """The Direction that ``sample``'s options (and a batch row's columns) ask for: ``look_at`` a targets CSV,
+    held for ``attention`` (default ``DEFAULT_ATTENTION``; only with targets), ``blink_rate`` as BlinkRate.parse
+    reads it; InputError, naming the option, for what does not fit."""
+    if look_at is None and attention is not None:
+        raise InputError("--attention is the share of time on a --look-at target: give --look-at too")
+    share = DEFAULT_ATTENTION if attention is None else attention
+    targets = None if look_at is None else LookAt(read_look_at_csv(look_at), share)
+    rate = None if blink_rate is None else BlinkRate.parse(blink_rate)
+    return Direction(targets, rate, gaze_range, pupil_offset_mm, head)

@@ -11,9 +11,18 @@ Manifest: a CSV with a header; one row per clip. Columns (only ``name`` and ``oc
 | rig | a built-in rig or a character file (relative to the manifest's folder) | reference |
 | format | as ``sample --format`` | glb,usda,csv (a character file: its copy) |
 | loop | true/false, as ``sample --loop`` | false |
+| look_at | a targets CSV (relative to the manifest's folder), as ``sample --look-at`` | none |
+| attention | as ``sample --attention`` (with look_at) | 0.75 |
+| head | true/false, as ``sample --head`` (with look_at) | false |
+| blink_rate | as ``sample --blink-rate`` (12, 12/min, 0.5x) | the personality's |
+| gaze_range | as ``sample --gaze-range`` | 1 |
+| pupil_offset | millimetres, as ``sample --pupil-offset`` | 0 |
 
 Each row writes what ``gazeexport sample --ocean O --duration D --seed S --rig R --format F
-[--loop] -o OUTDIR/NAME`` writes, byte for byte. A bad row (line number and reason) is skipped
+[--loop] [--look-at T ...] -o OUTDIR/NAME`` writes, byte for byte; a row's direction is checked (its targets
+read) as the manifest is, and a reason names the option as ``sample`` does. A row records its targets
+file's SHA-256 with its arguments, so a changed targets file remakes the row on resume; the direction
+columns at their defaults are left out of the recorded arguments. A bad row (line number and reason) is skipped
 and the others go on; two rows that would write one file are refused before anything runs.
 ``OUTDIR/batch.jsonl`` records each row (arguments, the files written with their SHA-256, size and
 mtime_ns, seconds and its worker's peak memory so far, or the error), one line appended and flushed to
@@ -34,9 +43,10 @@ import resource
 import signal
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
+from gazeexport.core.direction import Direction, direction_from
 from gazeexport.core.errors import InputError, missing_extra
 from gazeexport.core.files import read_regular, shown
 from gazeexport.core.parsing import parse_duration, parse_seed
@@ -44,7 +54,14 @@ from gazeexport.jobs import CharacterChoice, Clip, Motion, Outputs, planned_path
 from gazeexport.jobs.batch_record import LEGACY, RECORD, RecordFile, file_entry, previous, still_done
 from gazeexport.jobs.batch_workers import ClusterRun, LocalRun, Stopped, remove_partials, signals
 
-COLUMNS = ("name", "ocean", "duration", "seed", "rig", "format", "loop")
+COLUMNS = (
+    "name", "ocean", "duration", "seed", "rig", "format", "loop",
+    "look_at", "attention", "head", "blink_rate", "gaze_range", "pupil_offset",
+)  # fmt: skip
+DIRECTION_DEFAULTS = {"look_at": None, "look_at_sha256": None, "attention": None, "head": False, "blink_rate": None,
+                      "gaze_range": 1.0, "pupil_offset_mm": 0.0}  # fmt: skip
+"""Row fields that direct the clip, at the values that leave it as the model makes it."""
+FLAGS = {"true": True, "1": True, "yes": True, "false": False, "0": False, "no": False}
 TIMESTAMP_SLACK_S = 2.0  # file systems round modification times (FAT: to 2 s); a file written this run is newer
 MAX_MANIFEST_BYTES = 16 * 2**20
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,199}")
@@ -62,14 +79,32 @@ class Row:
     rig: str
     formats: str | None
     loop: bool
+    look_at: str | None = None  # an absolute path
+    look_at_sha256: str | None = None
+    attention: float | None = None
+    head: bool = False
+    blink_rate: str | None = None
+    gaze_range: float = 1.0
+    pupil_offset_mm: float = 0.0
+
+    def direction(self) -> Direction:
+        """How the row directs its clip (the targets file read now)."""
+        look_at = None if self.look_at is None else Path(self.look_at)
+        return direction_from(
+            look_at, self.attention, self.head, self.blink_rate, self.gaze_range, self.pupil_offset_mm
+        )
 
     def clip(self) -> Clip:
         """What the row samples (the default model)."""
-        return Clip(self.ocean, self.duration_s, self.seed, None, self.loop)
+        return Clip(self.ocean, self.duration_s, self.seed, None, self.loop, self.direction())
 
     def arguments(self) -> dict:
-        """What the row asks for, as recorded in batch.jsonl (the line is not part of it)."""
-        return {key: value for key, value in asdict(self).items() if key != "line"}
+        """What the row asks for, as recorded in batch.jsonl: neither the line nor a direction at its default."""
+        return {
+            key: value
+            for key, value in asdict(self).items()
+            if key != "line" and not (key in DIRECTION_DEFAULTS and value == DIRECTION_DEFAULTS[key])
+        }
 
 
 def read_manifest(path: Path) -> tuple[list[Row], dict[int, str]]:
@@ -117,9 +152,6 @@ def _row(number: int, values: dict[str, str], folder: Path) -> Row:
             f"name {name[:40]!r} must be letters, digits, '-', '_' or '.' (at most 200, not starting with '.')"
         )
     parse_code(values.get("ocean", ""))
-    loop = (values.get("loop") or "false").lower()
-    if loop not in ("true", "false", "1", "0", "yes", "no"):
-        raise InputError(f"loop {loop[:20]!r} must be true or false")
     rig = values.get("rig") or "reference"
     if CharacterChoice(rig).is_file:
         rig = str((folder / rig).resolve())
@@ -127,9 +159,36 @@ def _row(number: int, values: dict[str, str], folder: Path) -> Row:
             raise InputError(f"rig file {shown(values['rig'])} does not exist")
     duration_s = parse_duration(values.get("duration") or "30s")
     seed = parse_seed(values.get("seed") or "0")
-    return Row(
-        number, name, values["ocean"], duration_s, seed, rig, values.get("format") or None, loop in ("true", "1", "yes")
-    )
+    row = Row(
+        number, name, values["ocean"], duration_s, seed, rig, values.get("format") or None, _flag(values, "loop"),
+        **_direction_fields(values, folder),
+    )  # fmt: skip
+    row.direction()  # checked now (the targets file's limits first): a bad direction is this row's reason
+    return row if row.look_at is None else replace(row, look_at_sha256=file_entry(Path(row.look_at))["sha256"])
+
+
+def _flag(values: dict[str, str], column: str) -> bool:
+    text = (values.get(column) or "false").lower()
+    if text not in FLAGS:
+        raise InputError(f"{column} {text[:20]!r} must be true or false")
+    return FLAGS[text]
+
+
+def _direction_fields(values: dict[str, str], folder: Path) -> dict:
+    """The Row fields of a row's direction columns (DIRECTION_DEFAULTS where empty)."""
+    fields = dict(DIRECTION_DEFAULTS, head=_flag(values, "head"), blink_rate=values.get("blink_rate") or None)
+    for column, key in (("attention", "attention"), ("gaze_range", "gaze_range"), ("pupil_offset", "pupil_offset_mm")):
+        if values.get(column):
+            try:
+                fields[key] = float(values[column])
+            except ValueError:
+                raise InputError(f"{column} {values[column][:20]!r} is not a number") from None
+    if values.get("look_at"):
+        path = (folder / values["look_at"]).resolve()
+        if not path.is_file():
+            raise InputError(f"look_at file {shown(values['look_at'])} does not exist")
+        fields["look_at"] = str(path)
+    return fields
 
 
 def plan(rows: list[Row], outdir: Path) -> tuple[list[Row], dict[int, str]]:
