@@ -104,6 +104,28 @@ def test_downloads_are_the_bytes_sample_writes(server, tmp_path, monkeypatch):
         assert get(f"{url}api/clip/{result['id']}.{fmt}") == (200, (tmp_path / name).read_bytes())
 
 
+def test_the_pages_art_direction_is_samples(server, tmp_path, monkeypatch):
+    """blink_rate, gaze_range and pupil_offset are sample's --blink-rate, --gaze-range and --pupil-offset: the
+    downloads are the bytes sample writes with them; a bad value is the message sample would give."""
+    _, url = server
+    status, body = sample(url, "ocean=HMLHL&seed=2&duration=3&blink_rate=0.5x&gaze_range=0.6&pupil_offset=1.5")
+    result = json.loads(body)
+    assert status == 200
+    monkeypatch.chdir(tmp_path)
+    directed = ["--blink-rate", "0.5x", "--gaze-range", "0.6", "--pupil-offset", "1.5"]
+    assert main(["sample", "--ocean", "HMLHL", "--seed", "2", "--duration", "3s", *directed, "--format", "glb"]) == 0
+    assert get(f"{url}api/clip/{result['id']}.glb") == (200, (tmp_path / "HMLHL_s2.glb").read_bytes())
+    _, plain = sample(url, "ocean=HMLHL&seed=2&duration=3&blink_rate=&gaze_range=1&pupil_offset=")
+    assert get(f"{url}api/clip/{json.loads(plain)['id']}.glb")[1] != (tmp_path / "HMLHL_s2.glb").read_bytes()
+    for query, said in (
+        ("gaze_range=3", "--gaze-range is a factor from 0.1 to 1.5"),
+        ("pupil_offset=wide", "pupil_offset 'wide' is not a number"),
+        ("blink_rate=often", "is not a rate like 12"),
+    ):
+        status, body = sample(url, f"ocean=HMLHL&duration=2&{query}")
+        assert status == 400 and said in json.loads(body)["error"], body
+
+
 def test_the_server_answers_only_its_own_page(server):
     httpd, url = server
     port = httpd.server_address[1]
@@ -199,7 +221,7 @@ def angle_deg(a, b) -> float:
     return float(np.degrees(2 * np.arccos(min(1.0, abs(float(np.dot(a, b)))))))
 
 
-def test_the_page_plays_two_codes_as_the_server_sampled_them(server):
+def test_the_page_plays_two_codes_as_the_server_sampled_them(server, tmp_path, monkeypatch):
     require(chromium_available(), "node, Debian's chromium and npm packages three + playwright-core")
     _, url = server
     times = [0.5, 1.0, 2.0, 3.5]
@@ -208,6 +230,7 @@ def test_the_page_plays_two_codes_as_the_server_sampled_them(server):
         "B": {"ocean": "LHHLH", "seed": "1", "duration": "5", "model": "paper"},
         "times": times,
         "bad": {"ocean": "HMLHL", "seed": "0", "duration": "500", "model": "events"},
+        "form": {"A": {"blink_rate": "0.5x", "gaze_range": "0.6"}},  # typed into A's controls
     }
     report = drive_page("view_probe.mjs", url, plan)
     assert report["errors"] == []
@@ -226,6 +249,11 @@ def test_the_page_plays_two_codes_as_the_server_sampled_them(server):
                 assert angle_deg(rotations[eye], curves.rotations[eye][frame]) < 0.5
         assert max(angle_deg(seen[0]["LeftEye"], later["LeftEye"]) for later in seen[1:]) > 1.0  # the eyes move
     assert report["bad"]["error"] and f"at most {MAX_VIEW_S:g} s" in report["bad"]["text"]
+    monkeypatch.chdir(tmp_path)
+    directed = ["--blink-rate", "0.5x", "--gaze-range", "0.6", "--format", "glb"]
+    assert main(["sample", "--ocean", "HMLHL", "--seed", "0", "--duration", "5s", *directed]) == 0
+    played = get(f"{url}api/clip/{report['results']['A']['id']}.glb")
+    assert played == (200, (tmp_path / "HMLHL_s0.glb").read_bytes())  # the controls reached the server as typed
 
 
 def test_a_character_that_cannot_be_animated_is_refused_when_view_starts(tmp_path, capsys):

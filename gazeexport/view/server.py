@@ -37,6 +37,7 @@ from importlib import resources
 from pathlib import Path
 from urllib.parse import parse_qs, quote, urlparse
 
+from gazeexport.core.direction import direction_from
 from gazeexport.core.errors import InputError
 from gazeexport.core.parsing import parse_duration, parse_seed
 from gazeexport.formats.suffixes import GLTF_CONTAINERS, suffix
@@ -61,7 +62,9 @@ class Clips:
         self.count = 0
 
     def sample(self, query: dict[str, str]) -> dict:
-        """A new clip from the query's ocean, seed, duration and model; InputError for bad ones."""
+        """A new clip from the query's ocean, seed, duration, model and art direction (blink_rate, gaze_range,
+        pupil_offset: sample's --blink-rate, --gaze-range, --pupil-offset; empty for the defaults); InputError
+        for bad ones."""
         code = query.get("ocean", "")
         seed = parse_seed(query.get("seed", "0"))
         duration = parse_duration(query.get("duration", "10"))
@@ -70,11 +73,17 @@ class Clips:
         model = query.get("model", "events")
         if model not in MODELS:
             raise InputError(f"model must be one of {', '.join(MODELS)}, not {model[:20]!r}")
+        direction = direction_from(
+            blink_rate=query.get("blink_rate") or None,
+            gaze_range=_number(query, "gaze_range", 1.0),
+            pupil_offset_mm=_number(query, "pupil_offset", 0.0),
+        )
         if not self.busy.acquire(blocking=False):
             raise Busy("one clip is being sampled; try again when it is done")
         try:  # the bookkeeping too: another request may start the moment the lock is free
             formats = "csv" if self.character.is_file else DOWNLOADS
-            sampled, files = sample_files(Clip(code, duration, seed, model), self.character, Motion(), formats)
+            clip = Clip(code, duration, seed, model, direction=direction)
+            sampled, files = sample_files(clip, self.character, Motion(), formats)
             self.count += 1
             clip_id = f"c{self.count}"
             kept = {fmt: (path.name, data) for fmt, (path, data) in files.items()}
@@ -105,6 +114,15 @@ class Clips:
 
 class Busy(InputError):
     """The server is sampling another clip."""
+
+
+def _number(query: dict[str, str], key: str, default: float) -> float:
+    """The query's ``key`` as a number (``default`` where absent or empty); InputError naming it otherwise."""
+    text = query.get(key) or ""
+    try:
+        return float(text) if text.strip() else default
+    except ValueError:
+        raise InputError(f"{key} {text[:20]!r} is not a number") from None
 
 
 @cache

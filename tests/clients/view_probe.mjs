@@ -2,9 +2,10 @@
 // reports what it played.
 //
 // Usage: node tests/clients/view_probe.mjs URL PLAN_JSON [--screenshot OUT.png]
-//   PLAN_JSON: {"A": {query}, "B": {query}, "times": [s, ...], "bad": {query}}; a query has
-//   ocean, seed, duration (s) and model. A and B are generated (Generate, as the page's form
-//   does), left playing for a moment, then each eye's local rotation is read at each time; then
+//   PLAN_JSON: {"A": {query}, "B": {query}, "times": [s, ...], "bad": {query}, "form": {"A": {field: value}}};
+//   a query has ocean, seed, duration (s) and model; "form" (optional) types values into a panel's
+//   controls first (as a user would, e.g. gaze_range), which its Generate then sends. A and B are
+//   generated (Generate, as the page's form does), left playing for a moment, then each eye's local rotation is read at each time; then
 //   "bad" is generated in panel A and the message the page shows is read.
 // Prints one JSON object: {"client", "results": {A, B} (the server's answers), "messages": {A, B} (what
 // each panel says once its clip plays), "rotations":
@@ -27,6 +28,10 @@ const browser = await launchChromium();
 try {
   const { page, errors } = await openViewPage(browser, url);
   const results = {};
+  for (const [name, fields] of Object.entries(plan.form || {})) {
+    const form = page.locator('section.panel').nth(name === 'A' ? 0 : 1).locator('form.controls');
+    for (const [field, value] of Object.entries(fields)) await form.locator(`[name="${field}"]`).fill(value);
+  }
   for (const name of ['A', 'B']) {
     results[name] = await page.evaluate(([n, q]) => window.gazeexportView.generate(n, q), [name, plan[name]]);
   }

@@ -239,7 +239,8 @@ class Panel {
   query() {
     const data = new FormData(this.form);
     const ocean = TRAITS.map((trait) => data.get(trait)).join('');
-    return { ocean, seed: data.get('seed'), duration: data.get('duration'), model: data.get('model') };
+    const fields = ['seed', 'duration', 'model', 'blink_rate', 'gaze_range', 'pupil_offset'];
+    return { ocean, ...Object.fromEntries(fields.map((field) => [field, data.get(field)])) };
   }
 
   say(text, isError = false) {
