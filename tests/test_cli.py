@@ -303,7 +303,13 @@ def test_ctrl_c_stops_a_long_sample_at_once_and_leaves_nothing(tmp_path):
     targets.write_text("time,x,y\n0,0.5,0.5\n3,0.2,0.4\n")
     command = [sys.executable, "-m", "gazeexport", "sample", "--ocean", "HMLHL", "--duration", "2h"]
     command += ["--look-at", str(targets), "-o", str(tmp_path / "long.glb"), "--format", "glb,usda,csv"]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(  # with Ctrl-C's default action, as in a terminal: a shell script's background
+        command,  # jobs (how CI may be started) inherit SIGINT ignored, and Python then never raises it
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     assert process.stdout.readline().startswith("sampling 7200 s")  # it is at work
     time.sleep(0.5)
     process.send_signal(signal.SIGINT)
