@@ -160,6 +160,23 @@ def test_force_never_replaces_a_special_file_or_a_folder(tmp_path, track_csv, ca
     assert files_in(tmp_path) == {"track.csv", "pipe", target.name}
 
 
+@pytest.mark.parametrize("command", ["sample", "export"])
+def test_an_output_stem_that_is_a_device_or_fifo_is_refused(tmp_path, track_csv, capsys, command):
+    """-o /dev/null --format glb would write /dev/null.glb beside the device; -o naming a special file (or a link
+    to one) is one line, exit 2, and nothing is written anywhere."""
+    import os
+
+    os.mkfifo(tmp_path / "pipe")
+    (tmp_path / "null").symlink_to("/dev/null")
+    source = ["sample", "--ocean", "HMLHL", "--duration", "1s"] if command == "sample" else ["export", str(track_csv)]
+    for stem, kind in (("pipe", "a FIFO"), ("null", "a character device")):
+        before = sorted(p.name for p in tmp_path.iterdir())
+        assert main([*source, "-o", str(tmp_path / stem), "--format", "glb,csv"]) == 2
+        said = capsys.readouterr().err.strip()
+        assert said.count("\n") == 0 and f"is {kind}; -o takes a file name" in said, said
+        assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
 @pytest.mark.parametrize(
     "args, victim",
     [

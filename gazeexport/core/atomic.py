@@ -47,6 +47,19 @@ def check_writable(paths: list[Path], force: bool, base: Path | None = None, inp
             _check_parent(path)
 
 
+def check_output_name(output: Path) -> None:
+    """InputError when the -o that --format's outputs are named after is an existing special file (a device, FIFO
+    or socket, or a symlink to one): they would be new files beside it (``-o /dev/null --format glb``:
+    /dev/null.glb)."""
+    try:
+        info = os.stat(output)
+    except (OSError, ValueError):
+        return
+    if not (stat.S_ISREG(info.st_mode) or stat.S_ISDIR(info.st_mode)):
+        kind = _SPECIAL.get(stat.S_IFMT(info.st_mode), "not a regular file")
+        raise InputError(f"-o {shown(output)} is {kind}; -o takes a file name (with --format, the outputs' stem)")
+
+
 def _identities(files: tuple[Path, ...]) -> dict[str | tuple[int, int], Path]:
     """Each file by its real path and, when it exists, by its (st_dev, st_ino); the first name given for each."""
     known: dict[str | tuple[int, int], Path] = {}

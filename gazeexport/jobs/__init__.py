@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gazeexport.core.atomic import check_writable, write_files
+from gazeexport.core.atomic import check_output_name, check_writable, write_files
 from gazeexport.core.direction import Direction
 from gazeexport.core.errors import InputError, missing_extra
 from gazeexport.core.files import shown
@@ -264,6 +264,8 @@ def _paths(rig, character: CharacterChoice, outputs: Outputs, label: str, defaul
     """format -> output path; a character file's copy is under the key ``avatar`` (-o or
     <character>_<label>), with a track CSV and a VRM Animation beside it when asked (a .vrm
     character's copy always gets its .vrma)."""
+    if outputs.output is not None and outputs.formats:  # -o is then the stem the outputs are named after
+        check_output_name(outputs.output)
     if character.is_file:
         target = outputs.output or rig.default_output(label)
         extra = outputs.formats or (defaults.character_formats if outputs.output is None else None)
