@@ -4,7 +4,7 @@ trimesh (and the networkx it imports) takes about 0.25 s to import, most of what
 `gazeexport sample` spends, so the three skinned surfaces are built once with trimesh and
 stored in ``reference_skin.npz`` (positions, area-weighted vertex normals and triangles of
 each, float64 and int64, read with ``allow_pickle=False``). ``python -m rigs.reference_skin``
-rebuilds the file; tests/test_rig.py checks that it still equals what trimesh builds.
+rebuilds the file; tests/rigs/test_rig.py checks that it still equals what trimesh builds.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""House rules the code keeps: no function or method outside tests/ runs over MAX_FUNCTION_LINES lines."""
+"""House rules the code keeps: no function or method outside tests/ runs over MAX_FUNCTION_LINES lines, and the
+tests' folders mirror the package tree (each test file sits in the folder of what it tests)."""
 
 import ast
 from pathlib import Path
@@ -6,6 +7,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 FOLDERS = ("gazeexport", "gan", "rigs", "benchmarks", "examples")
 MAX_FUNCTION_LINES = 60
+SHARED = ("helpers", "clients")  # tests/ folders of what tests share, not of a package
 
 
 def long_functions(root: Path, limit: int = MAX_FUNCTION_LINES) -> list[str]:
@@ -32,3 +34,24 @@ def test_the_check_finds_a_long_method_and_passes_one_at_the_limit(tmp_path):
     over = "class C:\n    def over(self):\n" + "".join(f"        x{k} = {k}\n" for k in range(MAX_FUNCTION_LINES))
     (tmp_path / "gan" / "module.py").write_text(fits + "\n\n" + over)
     assert long_functions(tmp_path) == [f"{MAX_FUNCTION_LINES + 1} gan/module.py:{MAX_FUNCTION_LINES + 4} over"]
+
+
+def unmirrored_tests(root: Path) -> list[str]:
+    """The test files under ``root``/tests whose folder is not a folder of the project (tests/gan/events/x.py
+    needs gan/events/), outside the shared folders and the root's project-wide tests."""
+    tests = root / "tests"
+    found = []
+    for path in sorted(tests.rglob("test_*.py")):
+        folder = path.parent.relative_to(tests)
+        if folder.parts and folder.parts[0] not in SHARED and not (root / folder).is_dir():
+            found.append(str(path.relative_to(root)))
+    return found
+
+
+def test_the_tests_mirror_the_package_tree(tmp_path):
+    assert unmirrored_tests(ROOT) == []
+    (tmp_path / "gan" / "events").mkdir(parents=True)
+    for folder in ("tests/gan/events", "tests/gan/evnts"):
+        (tmp_path / folder).mkdir(parents=True)
+        (tmp_path / folder / "test_x.py").write_text("")
+    assert unmirrored_tests(tmp_path) == ["tests/gan/evnts/test_x.py"]

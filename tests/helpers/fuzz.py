@@ -64,3 +64,15 @@ def outcome(tally: Counter, make: Callable):
         tally["slowest ms"] = max(tally["slowest ms"], int(1000 * (time.monotonic() - began)))
     tally["successes"] += 1
     return result
+
+
+def set_value(path, value):
+    """A change to a document: the value at ``path`` (keys and indices) becomes ``value``."""
+
+    def change(document):
+        target = document
+        for key in path[:-1]:
+            target = target[key]
+        target[path[-1]] = value
+
+    return change

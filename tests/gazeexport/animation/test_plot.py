@@ -18,6 +18,7 @@ from gazeexport.core.errors import InputError
 from gazeexport.formats import glb
 from helpers.fuzz import CHANGES, mutate
 from helpers.glb_files import glb_of, read_glb
+from helpers.tools import REPO
 from helpers.tracks import synthetic_track, write_track_csv
 
 
@@ -72,7 +73,6 @@ def test_bad_plot_requests_get_one_line(tmp_path, capsys):
 def test_without_matplotlib_the_error_says_how_to_install_it_from_the_checkout(tmp_path, capsys, monkeypatch):
     import sys
     import tomllib
-    from pathlib import Path
 
     import gan.evaluation
 
@@ -81,7 +81,7 @@ def test_without_matplotlib_the_error_says_how_to_install_it_from_the_checkout(t
     status, _, err = run(capsys, "plot", str(write_track_csv(tmp_path)), "-o", str(tmp_path / "trace.png"))
     assert status == 2 and err.count("\n") == 1
     assert "in the gazeexport checkout: .venv/bin/pip install -e '.[plot]'" in err
-    pyproject = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
+    pyproject = tomllib.loads((REPO / "pyproject.toml").read_text())
     assert "matplotlib" in " ".join(pyproject["project"]["optional-dependencies"]["plot"])  # the extra it names
     assert not list(tmp_path.glob("*.png"))
 

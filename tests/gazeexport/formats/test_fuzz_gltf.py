@@ -21,7 +21,6 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from test_retarget_gltf_asset import set_value
 
 from gazeexport.animation.animate import bake
 from gazeexport.cli import main
@@ -31,7 +30,7 @@ from gazeexport.formats import glb
 from gazeexport.retarget import gltf_asset
 from gazeexport.retarget.avatar import avatar_files, load_avatar
 from gazeexport.validate import khronos, validate_file
-from helpers.fuzz import mutate
+from helpers.fuzz import mutate, set_value
 from helpers.glb_files import glb_of
 from helpers.tracks import synthetic_track, write_synthetic, write_track_csv
 

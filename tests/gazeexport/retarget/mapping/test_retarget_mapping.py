@@ -4,7 +4,7 @@ Each profile finds its family's eyes and blink targets and leaves the rest alone
 own expressions and range maps are used, --map names what no profile knows, and several
 characters in one file are told apart (--character). Characters here are small Scenes made in
 the test or the reference head's GLB; the Blender-exported avatars of every family are in
-tests/test_retarget_clients.py.
+tests/gazeexport/retarget/test_retarget_clients.py.
 """
 
 from __future__ import annotations

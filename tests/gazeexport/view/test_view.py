@@ -1,11 +1,9 @@
 """The audition page: its server's limits (always), and the page in a real browser (Chromium)."""
 
-import contextlib
 import json
 import re
 import socket
 import subprocess
-import threading
 import urllib.error
 import urllib.request
 from pathlib import Path
@@ -17,22 +15,11 @@ from gazeexport.animation.animate import animate
 from gazeexport.cli import main
 from gazeexport.core.track import GazeTrack
 from gazeexport.jobs import CharacterChoice
-from gazeexport.view.server import MAX_VIEW_S, make_server
+from gazeexport.view.server import MAX_VIEW_S
 from helpers.avatars import angle_deg as angle_between
 from helpers.tools import CLIENTS, REPO, chromium_available, require
+from helpers.view_server import exchange, serving
 from rigs import load_rig
-
-
-@contextlib.contextmanager
-def serving(character: CharacterChoice):
-    """The page's server for ``character``, serving on a thread: (server, its URL)."""
-    httpd = make_server(character, 0)
-    threading.Thread(target=httpd.serve_forever, daemon=True).start()
-    try:
-        yield httpd, f"http://127.0.0.1:{httpd.server_address[1]}/"
-    finally:
-        httpd.shutdown()
-        httpd.server_close()
 
 
 @pytest.fixture(scope="module")
@@ -150,20 +137,6 @@ def test_a_download_name_cannot_add_a_header():
     value = attachment('héad"\r\nSet-Cookie: x=1.glb')
     assert "\r" not in value and "\n" not in value and value.isascii()
     assert value.startswith("attachment; filename=\"h_ad___Set-Cookie__x_1.glb\"; filename*=UTF-8''h%C3%A9ad%22%0D%0A")
-
-
-def exchange(port: int, request: bytes) -> bytes:
-    """Everything the server answers to the raw bytes ``request`` on a fresh connection, until it closes it."""
-    with socket.create_connection(("127.0.0.1", port), timeout=30) as client:
-        try:
-            client.sendall(request)
-            client.shutdown(socket.SHUT_WR)
-        except OSError:
-            pass  # the server answered and closed before it read everything (a request line too long)
-        answer = b""
-        while chunk := client.recv(1 << 16):
-            answer += chunk
-        return answer
 
 
 @pytest.mark.parametrize(

@@ -18,6 +18,7 @@ from gazeexport.formats.accessors import read_accessor
 from gazeexport.retarget import gltf_asset
 from gazeexport.retarget.avatar import avatar_files, load_avatar
 from gazeexport.validate import khronos, validate_file
+from helpers.fuzz import set_value
 from helpers.glb_files import glb_of
 from helpers.tools import require
 from helpers.tracks import synthetic_track, write_synthetic, write_track_csv
@@ -100,18 +101,6 @@ def _hostile(reference_glb, change) -> bytes:
     document = json.loads(json.dumps(document))
     change(document)
     return glb_of(document, blob)
-
-
-def set_value(path, value):
-    """A change to a document: the value at ``path`` (keys and indices) becomes ``value``."""
-
-    def change(document):
-        target = document
-        for key in path[:-1]:
-            target = target[key]
-        target[path[-1]] = value
-
-    return change
 
 
 HOSTILE = {

@@ -1,8 +1,6 @@
 """Directed gaze (`sample --look-at`): the targets file, holding targets as the exported file plays them,
 latencies at target changes, glances at the asked share, and bad input."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -12,6 +10,7 @@ from gazeexport.cli import main
 from gazeexport.core.errors import InputError
 from gazeexport.core.gaze import device_to_angles
 from gazeexport.core.targets import read_look_at_csv
+from helpers.tools import REPO
 
 TARGETS = [(0.0, 0.5, 0.5), (3.0, 0.2, 0.4), (6.0, 0.8, 0.6), (9.0, 0.45, 0.3), (12.0, 0.6, 0.55)]
 SETTLE_S = 0.6  # after a change: latency, primary and corrective saccades
@@ -154,7 +153,7 @@ def test_attention_without_targets_is_refused(tmp_path, capsys):
 def test_the_example_targets_make_valid_files(tmp_path, capsys):
     from gazeexport.validate import validate_file
 
-    example = Path(__file__).resolve().parents[1] / "examples" / "look_at.csv"
+    example = REPO / "examples" / "look_at.csv"
     out = tmp_path / "directed.glb"
     args = ["sample", "--ocean", "HMLHL", "--duration", "10s", "--look-at", str(example), "-o", str(out)]
     assert main([*args, "--format", "glb,usda,vrma"]) == 0

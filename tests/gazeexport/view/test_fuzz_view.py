@@ -17,10 +17,10 @@ from pathlib import Path
 import pytest
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
-from test_view import exchange, serving
 
 from gazeexport.jobs import CharacterChoice
 from gazeexport.view.server import STATIC, TOKEN_HEADER
+from helpers.view_server import exchange, serving
 
 EXAMPLES = max(10, settings.default.max_examples // 2)  # 75 at the default budget of 150
 SHIPPED = {hashlib.sha256(path.read_bytes()).digest() for path in Path(str(STATIC)).rglob("*") if path.is_file()}
