@@ -1,7 +1,7 @@
 """The strong realism test: boosted trees and a CNN against two real references, with controls.
 
 Usage: python benchmarks/strong_realism.py [--data DIR] [--source NAME=MODELDIR ...] [--seed 0]
-                                          [--cnn NAME ...] [--no-played]
+                                          [--cnn NAME ...] [--no-played] [--witness OUT.png]
 
 References (gan.data.windows, 5 s windows every 5 s, in the animation view):
 - ``well-tracked``: windows with no tracker loss at all (only the data's 50-500 ms blinks bridged);
@@ -18,6 +18,10 @@ set; per reference, the boosted-tree and CNN two-sample accuracies (gan.evaluati
 with the real-vs-real control beside them, and the two references against each other; the ten most
 important features of the boosted test of each source against each reference, with the real and
 synthetic medians. CNN tests run for the sources named by ``--cnn`` (default: the first source, played).
+``--witness OUT.png`` also draws what the boosted test sees (gan.evaluation.two_sample.boosted_scores: the
+first source as played, or as sampled with --no-played, against the well-tracked reference): the three
+recorded windows it is surest are real, the three synthetic ones it is surest are synthetic, and the three
+synthetic ones it takes most for real, in the animation view.
 """
 
 import argparse
@@ -112,6 +116,7 @@ def main() -> None:
     parser.add_argument("--cnn", action="append", help="set names whose CNN tests run (default: first source played)")
     parser.add_argument("--no-played", action="store_true", help="skip the .glb round trip")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--witness", type=Path, help="also draw the windows the boosted test is surest of (PNG)")
     args = parser.parse_args()
     sources = args.source or list(SHIPPED_SETS.items())
     started = time.perf_counter()
@@ -122,6 +127,11 @@ def main() -> None:
     cnn_sets = args.cnn or [f"{sources[0][0]}{'' if args.no_played else ' played'}"]
     importances = print_two_sample(references, sets, features, cnn_sets, args.seed)
     print_importances(importances, references, features)
+    if args.witness:
+        made = [name for name in sets if name not in references]
+        synthetic_name = next((name for name in made if name.endswith(" played")), made[0])
+        args.witness.write_bytes(witness(references["well-tracked"], sets[synthetic_name], features, synthetic_name))
+        print(f"\nwrote {args.witness}")
     print(f"\ntotal {time.perf_counter() - started:.0f} s")
 
 
@@ -143,6 +153,24 @@ def window_sets(data: Path, sources, seed: int, with_played: bool) -> tuple[dict
         for suffix, windows in synthetic(load_model(folder / "joint"), all_owners, all_bins, seed, with_played).items():
             sets[name + suffix] = windows
     return references, sets
+
+
+def witness(real, made, features: dict, name: str, count: int = 3) -> bytes:
+    """The trace PNG of the windows the boosted test is surest of (module docstring), in the animation view."""
+    from gan.data.animation_view import animation_view
+    from gan.evaluation import figures
+
+    real_scores, made_scores = two_sample.boosted_scores(real, made, (features["well-tracked"], features[name]))
+    picks = {
+        "recorded, surest real": (real, np.argsort(np.nan_to_num(real_scores, nan=1.0))[:count]),
+        f"{name}, surest synthetic": (made, np.argsort(-np.nan_to_num(made_scores, nan=0.0))[:count]),
+        f"{name}, most real-looking": (made, np.argsort(np.nan_to_num(made_scores, nan=1.0))[:count]),
+    }
+    tracks = {}
+    for title, (windows, chosen) in picks.items():
+        for rank, index in enumerate(chosen, start=1):
+            tracks[f"{title} {rank}"] = animation_view(windows.frames[index])
+    return figures.traces(tracks)
 
 
 def print_medians(features: dict[str, np.ndarray]) -> None:

@@ -97,6 +97,24 @@ def boosted(
     return BoostedResult(correct / max(tested, 1), importance)
 
 
+def boosted_scores(
+    a: Windows, b: Windows, features: tuple[np.ndarray, np.ndarray], seed: int = 0, folds: int = FOLDS
+) -> tuple[np.ndarray, np.ndarray]:
+    """Held-out probabilities that each window is b's, for a's windows and b's: each fold's boosted trees (as
+    ``boosted``'s) score the fold's windows, so every window is scored by trees that never saw its
+    participant (NaN for a window no fold tests: the balanced folds leave some of the larger side out)."""
+    from sklearn.ensemble import HistGradientBoostingClassifier
+
+    rng = np.random.default_rng(seed)
+    (fa, fb), scores = features, (np.full(len(a.groups), np.nan), np.full(len(b.groups), np.nan))
+    for (train_a, train_b), (test_a, test_b) in _splits(a, b, folds, rng):
+        model = HistGradientBoostingClassifier(max_iter=TREES, learning_rate=0.05, max_leaf_nodes=15, random_state=seed)
+        model.fit(np.concatenate([fa[train_a], fb[train_b]]), np.repeat([0, 1], [len(train_a), len(train_b)]))
+        scores[0][test_a] = model.predict_proba(fa[test_a])[:, 1]
+        scores[1][test_b] = model.predict_proba(fb[test_b])[:, 1]
+    return scores
+
+
 def cnn_channels(frames: np.ndarray) -> np.ndarray:
     """(W, 7, T) the CNN's input: the animation view's x, y, pupil, blink and the steps of x, y, pupil
     (the first step repeated so every channel has T frames), unstandardised."""
