@@ -95,6 +95,16 @@ def test_boosted_trees_tell_busier_eyes_and_name_what_tells_them():
     }
 
 
+def test_held_out_scores_rank_the_busier_eyes_as_the_second_side():
+    """boosted_scores: every window scored by trees of a fold that left its participant out; busier eyes high."""
+    a, b = sides(np.random.default_rng(1), jump_b=0.2)
+    features = (rich_features.features(a.frames), rich_features.features(b.frames))
+    scores_a, scores_b = two_sample.boosted_scores(a, b, features, seed=0)
+    assert scores_a.shape == (len(a.groups),) and scores_b.shape == (len(b.groups),)
+    assert np.isfinite(scores_a).all() and np.isfinite(scores_b).all()  # equal sides: every window is tested
+    assert np.median(scores_b) > 0.9 > 0.1 > np.median(scores_a)
+
+
 def test_boosted_trees_are_near_chance_on_one_distribution():
     rng = np.random.default_rng(2)
     groups = np.repeat(np.arange(10), 12)
