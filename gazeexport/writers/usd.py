@@ -17,9 +17,10 @@ Time samples go straight into the layer (``Sdf.Layer.SetTimeSample``, one array 
 attribute) inside one ``Sdf.ChangeBlock``, so USD sends no change notices per sample.
 
 A .usda's skeleton, looks and meshes are the same text for every clip on a rig, and writing them is most of
-a clip's time (1.6 of a 60 s clip's 2.4 MB). So the first .usda on a rig is written whole and that text is
-kept (``_rig_text``, checked to rebuild the whole file exactly, else never used); every later clip on the
-rig authors only its animation and stage metadata and gets the rig's text spliced in where OpenUSD put it.
+a clip's time (1.6 of a 60 s clip's 2.4 MB). So the second .usda on a rig (a batch worker's) keeps that text
+(``_rig_text``: taken from a whole two-frame file, and kept only if splicing it into that file's own
+animation gives the file back exactly); it and every later clip on the rig author only their animation and
+stage metadata and get the rig's text spliced in where OpenUSD put it. A command writing one clip pays nothing.
 """
 
 from __future__ import annotations
@@ -161,7 +162,8 @@ OPENING = 'def SkelRoot "Character"\n{\n'
 """Where a whole .usda's root prim opens: the rig's prims follow it."""
 ANIMATION_OPENING = '    def SkelAnimation "Gaze"'
 """Where the rig's prims end in a whole .usda: the animation is the root's last child."""
-_RIG_TEXTS: dict[int, tuple[Rig, str | None]] = {}  # id(rig) -> (rig, its prims' .usda text or None)
+_PENDING = object()  # a rig seen once: its text is taken on its next clip
+_RIG_TEXTS: dict[int, tuple[Rig, object]] = {}  # id(rig) -> (rig, its prims' .usda text, _PENDING or None)
 MAX_RIG_TEXTS = 8
 
 
@@ -174,29 +176,37 @@ def _animation_text(curves: Curves, rig: Rig) -> str:
     return stage.GetRootLayer().ExportToString()
 
 
-def _rig_text(whole: str, curves: Curves, rig: Rig) -> str | None:
-    """The rig's prims as they stand in ``whole`` (a whole .usda of ``curves`` on ``rig``), or None where splicing
-    them into the clip's _animation_text does not give ``whole`` back exactly."""
+def _rig_text(curves: Curves, rig: Rig) -> str | None:
+    """The rig's prims as OpenUSD writes them in a whole .usda (of the first two frames of ``curves``), or None
+    where splicing them into that file's _animation_text does not give the file back exactly."""
+    probe = Curves(
+        curves.fps,
+        curves.times[:2],
+        {key: values[:2] for key, values in curves.rotations.items()},
+        {key: values[:2] for key, values in curves.weights.items()},
+    )
+    stage = Usd.Stage.CreateInMemory()
+    _fill_stage(stage, probe, rig, anim_only=False)
+    whole = stage.GetRootLayer().ExportToString()
     start, end = whole.find(OPENING), whole.find(ANIMATION_OPENING)
     if start < 0 or end < start:
         return None
     text = whole[start + len(OPENING) : end]
-    return text if _animation_text(curves, rig).replace(OPENING, OPENING + text, 1) == whole else None
+    return text if _animation_text(probe, rig).replace(OPENING, OPENING + text, 1) == whole else None
 
 
 def _usda_text(curves: Curves, rig: Rig) -> str | None:
-    """The whole .usda from the rig's kept text (module docstring), or None before it is kept or where it
-    cannot be."""
+    """The whole .usda from the rig's kept text (module docstring); None for the rig's first clip, for a rig
+    whose text could not be kept, and for an animation-only layer."""
     kept = _RIG_TEXTS.get(id(rig))
-    if kept is None or kept[0] is not rig or kept[1] is None:
+    if kept is None or kept[0] is not rig:
+        if len(_RIG_TEXTS) >= MAX_RIG_TEXTS:
+            _RIG_TEXTS.clear()
+        _RIG_TEXTS[id(rig)] = (rig, _PENDING)  # the first clip on this rig: written whole
         return None
-    return _animation_text(curves, rig).replace(OPENING, OPENING + kept[1], 1)
-
-
-def _keep_rig_text(whole: str, curves: Curves, rig: Rig) -> None:
-    if len(_RIG_TEXTS) >= MAX_RIG_TEXTS:
-        _RIG_TEXTS.clear()
-    _RIG_TEXTS[id(rig)] = (rig, _rig_text(whole, curves, rig))
+    if kept[1] is _PENDING:
+        kept = _RIG_TEXTS[id(rig)] = (rig, _rig_text(curves, rig))
+    return None if kept[1] is None else _animation_text(curves, rig).replace(OPENING, OPENING + kept[1], 1)
 
 
 def usd_bytes(path: Path, curves: Curves, rig: Rig, anim_only: bool = False) -> bytes:
@@ -214,8 +224,5 @@ def usd_bytes(path: Path, curves: Curves, rig: Rig, anim_only: bool = False) -> 
         _fill_stage(stage, curves, rig, anim_only)
         stage.GetRootLayer().Save()
         if suffix != ".usdz":
-            written = saved.read_bytes()
-            if suffix == ".usda" and not anim_only and id(rig) not in _RIG_TEXTS:
-                _keep_rig_text(written.decode(), curves, rig)
-            return written
+            return saved.read_bytes()
         return usdz_bytes(saved.rename(saved.with_name(path.with_suffix(layer_suffix).name)), path.name)

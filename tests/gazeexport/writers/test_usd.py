@@ -157,8 +157,9 @@ def test_cli_anim_only_rules(tmp_path, capsys):
 
 
 def test_a_rigs_later_usda_is_the_whole_file_spliced(tmp_path, monkeypatch):
-    """The second and later .usda on a rig splice the rig's kept prims into the clip's own animation: the bytes
-    equal the whole file written from scratch, for clips of other lengths, gaze, blinks and a turning head."""
+    """The first .usda on a rig is written whole, with no extra work; the second and later splice the rig's kept
+    prims into the clip's own animation: the bytes equal the whole file written from scratch, for clips of
+    other lengths, gaze, blinks and a turning head."""
     from dataclasses import replace
 
     from gazeexport.writers import usd
@@ -170,13 +171,24 @@ def test_a_rigs_later_usda_is_the_whole_file_spliced(tmp_path, monkeypatch):
         replace(first, head_yaw_deg=20.0 * np.sin(first.time), head_pitch_deg=np.zeros(len(first.time))),
     ]
     monkeypatch.setattr(usd, "_RIG_TEXTS", {})
+    kept = []
+    monkeypatch.setattr(usd, "_rig_text", lambda *args, _take=usd._rig_text: kept.append(1) or _take(*args))
     usd_bytes(tmp_path / "a.usda", animate(first, rig), rig)
-    assert usd._RIG_TEXTS[id(rig)][1] is not None  # the check passed: the rig's text is kept
+    assert kept == []  # one clip on a rig: nothing kept, nothing done twice
     for track in later:
         curves = animate(track, rig)
         spliced = usd_bytes(tmp_path / "b.usda", curves, rig)
-        whole_rig = load_rig("reference")  # another object: written whole, not spliced
-        assert usd._usda_text(curves, whole_rig) is None
-        assert spliced == usd_bytes(tmp_path / "b.usda", curves, whole_rig)
-    usd._RIG_TEXTS.clear()
-    assert usd._rig_text("#usda 1.0\n", animate(first, rig), rig) is None  # a text it cannot rebuild is not kept
+        monkeypatch.setattr(usd, "_RIG_TEXTS", {})  # a fresh process: written whole
+        assert spliced == usd_bytes(tmp_path / "b.usda", curves, rig)
+        monkeypatch.setattr(usd, "_RIG_TEXTS", {id(rig): (rig, usd._PENDING)})  # the rig seen once before
+    assert kept == [1, 1] and usd._RIG_TEXTS[id(rig)][1] == usd._PENDING
+
+
+def test_a_rig_text_that_does_not_rebuild_its_file_is_not_used(tmp_path, monkeypatch):
+    from gazeexport.writers import usd
+
+    rig, curves = load_rig("reference"), animate(synthetic_track(), load_rig("reference"))
+    monkeypatch.setattr(usd, "ANIMATION_OPENING", "no such text")
+    assert usd._rig_text(curves, rig) is None
+    monkeypatch.setattr(usd, "_RIG_TEXTS", {id(rig): (rig, usd._PENDING)})
+    assert usd._usda_text(curves, rig) is None and usd._RIG_TEXTS[id(rig)][1] is None
