@@ -31,3 +31,13 @@ def parse_seed(text: str) -> int:
     if not re.fullmatch(r"\s*\d{1,19}\s*", text, flags=re.ASCII) or int(text) > MAX_SEED:
         raise InputError(f"seed {text[:40]!r} is not a whole number from 0 to {MAX_SEED}")
     return int(text)
+
+
+def parse_number(text: str | None, name: str, default: float | None) -> float | None:
+    """A number written as ``text`` (``default`` where it is None or blank); InputError naming ``name`` otherwise."""
+    if text is None or not text.strip():
+        return default
+    try:
+        return float(text)
+    except ValueError:
+        raise InputError(f"{name} {text[:20]!r} is not a number") from None

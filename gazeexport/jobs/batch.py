@@ -20,7 +20,7 @@ Manifest: a CSV with a header; one row per clip. Columns (only ``name`` and ``oc
 
 Each row writes what ``gazeexport sample --ocean O --duration D --seed S --rig R --format F
 [--loop] [--look-at T ...] -o OUTDIR/NAME`` writes, byte for byte; a row's direction is checked (its targets
-read) as the manifest is, and a reason names the option as ``sample`` does. A row records its targets
+read) before anything runs, and a reason names the option as ``sample`` does. A row records its targets
 file's SHA-256 with its arguments, so a changed targets file remakes the row on resume; the direction
 columns at their defaults are left out of the recorded arguments. A bad row (line number and reason) is skipped
 and the others go on; two rows that would write one file are refused before anything runs.
@@ -35,7 +35,9 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import dataclasses
 import functools
+import hashlib
 import io
 import os
 import re
@@ -43,13 +45,14 @@ import resource
 import signal
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import asdict, dataclass, replace
+from dataclasses import MISSING, asdict, dataclass
 from pathlib import Path
 
 from gazeexport.core.direction import Direction, direction_from
 from gazeexport.core.errors import InputError, missing_extra
 from gazeexport.core.files import read_regular, shown
-from gazeexport.core.parsing import parse_duration, parse_seed
+from gazeexport.core.limits import MAX_LOOK_AT_FILE_BYTES
+from gazeexport.core.parsing import parse_duration, parse_number, parse_seed
 from gazeexport.jobs import CharacterChoice, Clip, Motion, Outputs, planned_paths, sample
 from gazeexport.jobs.batch_record import LEGACY, RECORD, RecordFile, file_entry, previous, still_done
 from gazeexport.jobs.batch_workers import ClusterRun, LocalRun, Stopped, remove_partials, signals
@@ -58,9 +61,6 @@ COLUMNS = (
     "name", "ocean", "duration", "seed", "rig", "format", "loop",
     "look_at", "attention", "head", "blink_rate", "gaze_range", "pupil_offset",
 )  # fmt: skip
-DIRECTION_DEFAULTS = {"look_at": None, "look_at_sha256": None, "attention": None, "head": False, "blink_rate": None,
-                      "gaze_range": 1.0, "pupil_offset_mm": 0.0}  # fmt: skip
-"""Row fields that direct the clip, at the values that leave it as the model makes it."""
 FLAGS = {"true": True, "1": True, "yes": True, "false": False, "0": False, "no": False}
 TIMESTAMP_SLACK_S = 2.0  # file systems round modification times (FAT: to 2 s); a file written this run is newer
 MAX_MANIFEST_BYTES = 16 * 2**20
@@ -105,6 +105,10 @@ class Row:
             for key, value in asdict(self).items()
             if key != "line" and not (key in DIRECTION_DEFAULTS and value == DIRECTION_DEFAULTS[key])
         }
+
+
+DIRECTION_DEFAULTS = {field.name: field.default for field in dataclasses.fields(Row) if field.default is not MISSING}
+"""Row fields that direct the clip (the ones with defaults), at the values that leave it as the model makes it."""
 
 
 def read_manifest(path: Path) -> tuple[list[Row], dict[int, str]]:
@@ -163,8 +167,7 @@ def _row(number: int, values: dict[str, str], folder: Path) -> Row:
         number, name, values["ocean"], duration_s, seed, rig, values.get("format") or None, _flag(values, "loop"),
         **_direction_fields(values, folder),
     )  # fmt: skip
-    row.direction()  # checked now (the targets file's limits first): a bad direction is this row's reason
-    return row if row.look_at is None else replace(row, look_at_sha256=file_entry(Path(row.look_at))["sha256"])
+    return row  # its direction is checked by plan, as its clip is
 
 
 def _flag(values: dict[str, str], column: str) -> bool:
@@ -176,19 +179,16 @@ def _flag(values: dict[str, str], column: str) -> bool:
 
 def _direction_fields(values: dict[str, str], folder: Path) -> dict:
     """The Row fields of a row's direction columns (DIRECTION_DEFAULTS where empty)."""
-    fields = dict(DIRECTION_DEFAULTS, head=_flag(values, "head"), blink_rate=values.get("blink_rate") or None)
+    chosen = dict(DIRECTION_DEFAULTS, head=_flag(values, "head"), blink_rate=values.get("blink_rate") or None)
     for column, key in (("attention", "attention"), ("gaze_range", "gaze_range"), ("pupil_offset", "pupil_offset_mm")):
-        if values.get(column):
-            try:
-                fields[key] = float(values[column])
-            except ValueError:
-                raise InputError(f"{column} {values[column][:20]!r} is not a number") from None
+        chosen[key] = parse_number(values.get(column), column, DIRECTION_DEFAULTS[key])
     if values.get("look_at"):
         path = (folder / values["look_at"]).resolve()
         if not path.is_file():
             raise InputError(f"look_at file {shown(values['look_at'])} does not exist")
-        fields["look_at"] = str(path)
-    return fields
+        data = read_regular(path, "look_at file", MAX_LOOK_AT_FILE_BYTES)  # its limit before it is hashed
+        chosen.update(look_at=str(path), look_at_sha256=hashlib.sha256(data).hexdigest())
+    return chosen
 
 
 def plan(rows: list[Row], outdir: Path) -> tuple[list[Row], dict[int, str]]:

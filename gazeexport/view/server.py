@@ -39,7 +39,7 @@ from urllib.parse import parse_qs, quote, urlparse
 
 from gazeexport.core.direction import direction_from
 from gazeexport.core.errors import InputError
-from gazeexport.core.parsing import parse_duration, parse_seed
+from gazeexport.core.parsing import parse_duration, parse_number, parse_seed
 from gazeexport.formats.suffixes import GLTF_CONTAINERS, suffix
 from gazeexport.jobs import CharacterChoice, Clip, Motion, check_character, sample_files
 
@@ -75,8 +75,8 @@ class Clips:
             raise InputError(f"model must be one of {', '.join(MODELS)}, not {model[:20]!r}")
         direction = direction_from(
             blink_rate=query.get("blink_rate") or None,
-            gaze_range=_number(query, "gaze_range", 1.0),
-            pupil_offset_mm=_number(query, "pupil_offset", 0.0),
+            gaze_range=parse_number(query.get("gaze_range"), "gaze_range", 1.0),
+            pupil_offset_mm=parse_number(query.get("pupil_offset"), "pupil_offset", 0.0),
         )
         if not self.busy.acquire(blocking=False):
             raise Busy("one clip is being sampled; try again when it is done")
@@ -114,15 +114,6 @@ class Clips:
 
 class Busy(InputError):
     """The server is sampling another clip."""
-
-
-def _number(query: dict[str, str], key: str, default: float) -> float:
-    """The query's ``key`` as a number (``default`` where absent or empty); InputError naming it otherwise."""
-    text = query.get(key) or ""
-    try:
-        return float(text) if text.strip() else default
-    except ValueError:
-        raise InputError(f"{key} {text[:20]!r} is not a number") from None
 
 
 @cache
