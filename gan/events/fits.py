@@ -59,14 +59,16 @@ class EventMDNArchitecture(Architecture, frozen=True, tag_field="model", tag="ev
     landing_temperature: reals(0.01, 10.0, 2, 2) | None = None
     # (1 + 3 traits) x, y terms added to a label's landings (gan.events.calibration.calibrate_levels); absent: none
     landing_level_offset: Annotated[list[reals(-1.0, 1.0, 2, 2)], Meta(min_length=4, max_length=16)] | None = None
+    # (1 + 3 traits) terms added to a label's log fixation durations (gan.events.calibration.calibrate_durations)
+    duration_level_offset: reals(-2.0, 2.0, 4, 16) | None = None
 
     def __post_init__(self) -> None:
         super().__post_init__()
         rows = 1 + 3 * self.conditioning.traits
-        if self.landing_level_offset is not None and len(self.landing_level_offset) != rows:
-            raise ValueError(
-                f"landing_level_offset has {len(self.landing_level_offset)} rows; a {self.condition} model takes {rows}"
-            )
+        for name in ("landing_level_offset", "duration_level_offset"):
+            terms = getattr(self, name)
+            if terms is not None and len(terms) != rows:
+                raise ValueError(f"{name} has {len(terms)} rows; a {self.condition} model takes {rows}")
 
 
 class EventGANArchitecture(Architecture, frozen=True, tag_field="model", tag="event-cgan"):

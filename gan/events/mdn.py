@@ -122,22 +122,31 @@ class MDNTrainConfig:
 
 
 def _calibrate(meta: dict, tensors: dict[str, np.ndarray], prepared, conditioning: Conditioning, log) -> None:
-    """Writes into ``meta`` (the checkpoint's metadata, JSON) the landing temperature, the landing level offset
-    and the blink-coupling probability (gan.events.calibration), each calibrated on the samples of the
-    network of ``tensors`` read as sampling reads a checkpoint: the metadata decoded (gan.events.fits), with
-    the calibrations before it. ``prepared``: the training data (gan.events.training_data.Prepared)."""
+    """Writes into ``meta`` (the checkpoint's metadata, JSON) the duration level offset, the landing temperature,
+    the landing level offset and the blink-coupling probability (gan.events.calibration), each calibrated on
+    the samples of the network of ``tensors`` read as sampling reads a checkpoint: the metadata decoded
+    (gan.events.fits), with the calibrations before it. ``prepared``: the training data
+    (gan.events.training_data.Prepared)."""
     fit = msgspec.convert(meta, EventModelFit)
     architecture = meta["architecture"]
 
-    def network() -> NumpyEventMDN:
-        return NumpyEventMDN(tensors, msgspec.convert(architecture, EventMDNArchitecture))
+    def network(**calibrated) -> NumpyEventMDN:
+        return NumpyEventMDN(tensors, msgspec.convert({**architecture, **calibrated}, EventMDNArchitecture))
 
-    segment_events = [segment.events() for segment in prepared.segments]
-    target = calibration.landing_spread(segment_events)
     segment_labels = labels_for(np.array([segment.bins for segment in prepared.segments]), conditioning)
-    temperature = calibration.calibrate(network(), fit.scale, segment_labels, target)
+    fixation_s = np.array([calibration.mean_fixation_s(segment.frames) for segment in prepared.segments])
+    durations = calibration.calibrate_durations(
+        lambda offset: network(duration_level_offset=offset), fit, segment_labels, fixation_s
+    )
+    architecture["duration_level_offset"] = durations
+    log(f"duration level offset: intercept {durations[0]}, the segments' mean fixation {np.nanmean(fixation_s):.3f} s")
+    target = calibration.frame_spread([segment.frames for segment in prepared.segments])
+    temperature = calibration.calibrate(
+        lambda temperature: network(landing_temperature=temperature), fit, segment_labels, target
+    )
     architecture["landing_temperature"] = temperature
-    log(f"landing temperature x, y {temperature}: the segments' 5 s landing spread x, y {target.round(4).tolist()}")
+    log(f"landing temperature x, y {temperature}: the segments' 5 s spread x, y {target.round(4).tolist()}")
+    segment_events = [segment.events() for segment in prepared.segments]
     levels = calibration.calibrate_levels(network(), fit.scale, segment_labels, segment_events)
     architecture["landing_level_offset"] = levels
     largest = np.abs(np.array(levels)[1:]).max(axis=0)

@@ -141,6 +141,8 @@ class NumpyEventMDN:
         self.landing_temperature = np.array(architecture.landing_temperature or [1.0, 1.0])
         levels = architecture.landing_level_offset  # (1 + 3 traits) x, y terms; absent: no offset
         self.landing_level_offset = np.array(levels, np.float64) if levels else None
+        durations = architecture.duration_level_offset  # (1 + 3 traits) log-duration terms; absent: none
+        self.duration_level_offset = np.array(durations, np.float64) if durations else None
 
     def check(self, labels: np.ndarray) -> tuple:
         """One forward pass on zeros for ``labels`` (logits, means, log stds): raises when the tensors do not fit the
@@ -169,7 +171,9 @@ class NumpyEventMDN:
         """(B, n, 3) raw fixation events per label, lasting at least ``seconds`` in each row; ``temperature``:
         the [x, y] landing temperature (default the checkpoint's). The checkpoint's landing level offset
         (gan.events.calibration.calibrate_levels), where it has one, moves each row's landings by its label's
-        additive term after the chain has drawn them, reflected into the view."""
+        additive term after the chain has drawn them, reflected into the view; its duration level offset
+        (gan.events.calibration.calibrate_durations) scales each row's durations by exp of its label's additive
+        term, held to [1 frame, ``MAX_FIXATION_S``]."""
         labels = np.asarray(labels)
         context = np.zeros((len(labels), self.order, 3))
         rows = np.arange(len(labels))
@@ -199,11 +203,19 @@ class NumpyEventMDN:
                 context = np.concatenate([context[:, 1:], event[:, None]], axis=1)
             return made
 
-        events = _chain(step, len(labels), scale, seconds)
+        stretch = self.duration_stretch(labels)
+        events = _chain(step, len(labels), scale, seconds / min(1.0, stretch.min()))
+        events[..., 0] = np.clip(events[..., 0] * stretch[:, None], 1.0 / RATE_HZ, MAX_FIXATION_S)
         if self.landing_level_offset is not None:
             shift = bin_design(labels, self.traits) @ self.landing_level_offset  # (B, 2) device units
             events[..., 1:3] = render.reflect(events[..., 1:3] + shift[:, None, :])
         return events
+
+    def duration_stretch(self, labels: np.ndarray) -> np.ndarray:
+        """(B,) the factor each label's drawn fixation durations are multiplied by (1 without an offset)."""
+        if self.duration_level_offset is None:
+            return np.ones(len(labels))
+        return np.exp(bin_design(np.asarray(labels), self.traits) @ self.duration_level_offset)
 
 
 EventNetwork = NumpyEventGenerator | NumpyEventMDN

@@ -138,18 +138,24 @@ def test_the_toward_next_fit_recovers_a_known_drift():
     assert fit_toward_next(np.zeros(0), np.zeros(0), np.zeros(0))["gain"] == 0.0
 
 
-def test_the_landing_temperature_is_calibrated_to_the_data_spread():
-    rows = [np.array([[1.0, 0.2, 0.5], [1.0, 0.4, 0.5], [1.0, 0.6, 0.9]])]  # one 3-event piece of 3 s
-    np.testing.assert_allclose(calibration.landing_spread(rows), [np.std([0.2, 0.4, 0.6]), np.std([0.5, 0.5, 0.9])])
-    assert np.isnan(calibration.landing_spread([rows[0][:2]])).all()  # no piece of 3 events
+def test_the_landing_temperature_is_calibrated_to_the_rendered_spread():
+    frames = np.zeros((650, 4))
+    frames[:300, 0] = np.tile([0.4, 0.6], 150)  # one 5 s piece: x spread 0.1, y 0; the last 50 frames left out
+    frames[300:600, 1] = np.tile([0.2, 0.8], 150)  # another: y spread 0.3
+    np.testing.assert_allclose(calibration.frame_spread([frames]), [0.05, 0.15])
+    assert np.isnan(calibration.frame_spread([frames[:299]])).all()  # no whole piece
     model = tiny_mdn()
-    labels = np.arange(40) * 6
-    wide = calibration.landing_spread(list(model.scanpaths(SCALE, labels, 60.0, np.random.default_rng(1))))
-    target = wide * np.array([0.9, 0.6])
-    temperature = calibration.calibrate(model, SCALE, labels, target)
-    assert 0.3 < temperature[1] < temperature[0] < 1.0
-    made = model.scanpaths(SCALE, labels, 60.0, np.random.default_rng(1), temperature=np.array(temperature))
-    np.testing.assert_allclose(calibration.landing_spread(list(made)), target, rtol=0.1)
+    labels = np.arange(20) * 12
+
+    def network(temperature) -> NumpyEventMDN:
+        return NumpyEventMDN(model.t, replace(ARCHITECTURE, landing_temperature=temperature))
+
+    wide = calibration.frame_spread(calibration.rendered_tracks(network([1.0, 1.0]), FIT, labels))
+    target = wide * np.array([0.9, 0.7])
+    temperature = calibration.calibrate(network, FIT, labels, target)
+    assert calibration.LOW < temperature[1] < temperature[0] < 1.0
+    made = calibration.frame_spread(calibration.rendered_tracks(network(temperature), FIT, labels))
+    np.testing.assert_allclose(made, target, rtol=0.1)
 
 
 def test_landing_levels_are_calibrated_to_the_segments_per_trait_bin():
@@ -171,6 +177,37 @@ def test_landing_levels_are_calibrated_to_the_segments_per_trait_bin():
     assert np.all((made >= 0) & (made <= 1))
     with pytest.raises(ValueError, match="without a landing level offset"):
         calibration.calibrate_levels(calibrated, SCALE, labels, segments)
+
+
+def test_fixation_durations_are_calibrated_on_what_the_detector_finds_in_rendered_tracks():
+    from gan.common.embedding_numpy import label_digits
+    from gan.data.animation_view import animation_view
+
+    frames = np.zeros((120, 4))
+    frames[:, :2] = 0.5
+    frames[40:, 0], frames[80:, 0] = 0.6, 0.7  # saccades in the steps into frames 40 and 80
+    assert calibration.mean_fixation_s(frames) == pytest.approx(39 / 60)  # landing frame 40 to leaving frame 79
+    assert np.isnan(calibration.mean_fixation_s(frames[:60]))  # one saccade: no whole fixation
+    model = tiny_mdn()
+    labels = np.arange(30) * 8
+    slow = label_digits(labels, 5)[:, 4] == 2  # the data: N high fixates 1.5 times as long as the rest
+
+    def rendered(offset) -> np.ndarray:
+        made = NumpyEventMDN(model.t, replace(ARCHITECTURE, duration_level_offset=offset))
+        tracks = [animation_view(track(made, FIT, int(label), 3600, 40 + k)) for k, label in enumerate(labels)]
+        return np.array([calibration.mean_fixation_s(frames) for frames in tracks])
+
+    before = rendered(None)
+    targets = before.mean() * np.where(slow, 1.8, 1.2)
+    offset = calibration.calibrate_durations(
+        lambda terms: NumpyEventMDN(model.t, replace(ARCHITECTURE, duration_level_offset=terms)), FIT, labels, targets
+    )
+    assert len(offset) == 16
+    after = rendered(offset)
+    for chosen in (slow, ~slow):  # each group's detected fixations last as long as wanted, within 10 %
+        assert after[chosen].mean() == pytest.approx(targets[chosen].mean(), rel=0.1)
+    with pytest.raises(ValueError, match="duration_level_offset has 4 rows"):
+        replace(ARCHITECTURE, duration_level_offset=[0.0] * 4)
 
 
 def test_blink_coupling_is_calibrated_on_what_the_renderer_makes():
