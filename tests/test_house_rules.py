@@ -1,7 +1,9 @@
-"""House rules the code keeps: no function or method outside tests/ runs over MAX_FUNCTION_LINES lines, and the
-tests' folders mirror the package tree (each test file sits in the folder of what it tests)."""
+"""House rules the code keeps: no function or method outside tests/ runs over MAX_FUNCTION_LINES lines, the
+tests' folders mirror the package tree (each test file sits in the folder of what it tests), and every relative
+link of the README and docs/ names a file and heading that exist."""
 
 import ast
+import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -55,3 +57,43 @@ def test_the_tests_mirror_the_package_tree(tmp_path):
         (tmp_path / folder).mkdir(parents=True)
         (tmp_path / folder / "test_x.py").write_text("")
     assert unmirrored_tests(tmp_path) == ["tests/gan/evnts/test_x.py"]
+
+
+LINK = re.compile(r"\]\(([^)\s]+)\)")
+
+
+def heading_anchor(heading: str) -> str:
+    """The anchor GitHub gives a markdown heading: lower case, punctuation but ``-`` and ``_`` dropped, spaces
+    as ``-``."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+def broken_links(root: Path) -> list[str]:
+    """'FILE: TARGET' for every relative link of the README and docs/*.md whose file or heading is missing."""
+    pages = [root / "README.md", *sorted((root / "docs").glob("*.md"))]
+    anchors = {
+        page.resolve(): {
+            heading_anchor(line.lstrip("#")) for line in page.read_text().splitlines() if line.startswith("#")
+        }
+        for page in pages
+    }
+    found = []
+    for page in pages:
+        for target in LINK.findall(page.read_text()):
+            if "://" in target or target.startswith("mailto:"):
+                continue
+            path, _, anchor = target.partition("#")
+            linked = (page.parent / path).resolve() if path else page.resolve()
+            if not linked.exists() or (anchor and anchor not in anchors.get(linked, set())):
+                found.append(f"{page.relative_to(root)}: {target}")
+    return found
+
+
+def test_the_documentation_links_resolve(tmp_path):
+    assert broken_links(ROOT) == []
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "docs" / "a.md").write_text("# A page\n\n## Its `part` (two)\n")
+    (tmp_path / "README.md").write_text(
+        "[ok](docs/a.md#its-part-two) [gone](docs/b.md) [no heading](docs/a.md#three)\n"
+    )
+    assert broken_links(tmp_path) == ["README.md: docs/b.md", "README.md: docs/a.md#three"]
