@@ -41,7 +41,8 @@ def _character_options(command):
             "maps",
             multiple=True,
             metavar="CHANNEL=NAME",
-            help="Map a channel to a name in your character, e.g. --map LeftEye=J_Adj_L_FaceEye (repeatable).",
+            help="Map a channel to a name in your character, e.g. --map LeftEye=J_Adj_L_FaceEye or --map Head=Bone_003 "
+            "(repeatable).",
         ),
         click.option(
             "--character",
@@ -215,7 +216,8 @@ def _character(rig_name, profile, maps, character, lids_only=False):
 @click.option(
     "--head",
     is_flag=True,
-    help="With --look-at: the head joins large shifts between targets and the eyes counter-rotate (built-in head).",
+    help="With --look-at: the head joins large shifts between targets and the eyes counter-rotate (the built-in head, "
+    "or a character's head joint).",
 )
 @click.option(
     "--blink-rate",

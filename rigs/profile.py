@@ -1,8 +1,8 @@
 """Rig profiles: how a family of characters names the semantic channels (data in rigs/profiles/*.toml).
 
-A profile maps our channels (joints ``LeftEye``, ``RightEye``; morph channels
-``eyeBlinkLeft`` ... and, for look-by-morph rigs, ``eyeLook*`` or VRM's ``look*``) to the
-names a family uses. ``source`` says where names are looked up:
+A profile maps our channels (joints ``LeftEye``, ``RightEye`` and ``Head``, the joint ``--head``
+turns; morph channels ``eyeBlinkLeft`` ... and, for look-by-morph rigs, ``eyeLook*`` or VRM's
+``look*``) to the names a family uses. ``source`` says where names are looked up:
 - ``names``: node names and morph target names in the file; ``joints`` / ``morphs`` list exact
   candidates in order of preference, ``joint_patterns`` / ``morph_patterns`` regular
   expressions (case-insensitive, matched against the whole name, with or without a

@@ -188,7 +188,7 @@ def _prepare_sample(clip: Clip, character: CharacterChoice, outputs: Outputs, mo
     rig = _load_rig(character, log)
     paths = _paths(rig, character, outputs, clip.label, SAMPLE_DEFAULTS)
     if clip.direction.head:
-        _check_head(paths)
+        _check_head(rig, paths)
     if outputs.plot:
         paths["trace"] = next(iter(paths.values())).with_suffix(".png")
     return rig, paths
@@ -345,7 +345,7 @@ def _contents(
 
     contents, base, paths, curves, behaviour = {}, None, dict(paths), None, None
     if track.has_head:
-        _check_head(paths)
+        _check_head(rig, paths)
     if "trace" in paths:
         trace = paths.pop("trace")
         contents[trace] = _trace_png(track, trace.stem)
@@ -363,10 +363,12 @@ def _contents(
     return contents, base
 
 
-def _check_head(paths: dict[str, Path]) -> None:
-    """InputError for an output that cannot turn the head yet: a character's copy."""
+def _check_head(rig, paths: dict[str, Path]) -> None:
+    """InputError, before any work, when a character's copy is to turn the head and the character has no head joint."""
     if "avatar" in paths:
-        raise InputError("a turning head (--head, or a track's head columns) is written on the built-in rigs only")
+        from gazeexport.retarget.motion import check_head_joint
+
+        check_head_joint(rig.character)
 
 
 def sample_files(clip: Clip, character: CharacterChoice, motion: Motion, formats: str | None = None):

@@ -15,6 +15,9 @@ left for the left eye and its right for the right eye.
 - Expressions (VRM lookAt type expression): lookLeft/Right/Up/Down from the shared
   (cyclopean) gaze, as VRM's lookAt does (horizontal both ways through the outward map).
 - Blinks: the lid closure (gazeexport.core.blink) times each bind's weight.
+- The head (a behaviour that turns it, ``--head``): the character's head joint (mapping.head)
+  turns by the Fick rotation of the head's yaw and pitch, as an eye joint does. The eyes are its
+  descendants and their gaze is relative to the head, so their local rotations need no change.
 A morph target driven by several channels takes the largest value; targets not driven keep
 their rest weights for the clip.
 """
@@ -24,12 +27,21 @@ from __future__ import annotations
 import numpy as np
 
 from gazeexport.core.curves import Curves
+from gazeexport.core.errors import InputError
 from gazeexport.core.gaze import angles_to_directions, continuous_sign, converge, look_rotations
 from gazeexport.core.rotation import matrix_quaternion, multiply
 
 from ..animation.animate import Behaviour
 from .mapping import Character, GazeBy
 from .mapping.scene import Scene
+
+
+def check_head_joint(character: Character) -> None:
+    """InputError (one line, with what to do) when a turning head is asked of a character with no head joint."""
+    if character.head is None:
+        raise InputError(
+            f"a turning head (--head, or a track's head columns) needs a head joint: {character.head_problem}"
+        )
 
 
 def _mapped(angle: np.ndarray, positive: tuple[float, float], negative: tuple[float, float]) -> np.ndarray:
@@ -63,7 +75,8 @@ def mapped_angles(
 
 
 def retarget(behaviour: Behaviour, character: Character, scene: Scene, focus_m: float = 1.5) -> Curves:
-    """Bake the behaviour onto the character's eye joints and morph targets."""
+    """Bake the behaviour onto the character's eye joints and morph targets, and its head joint when the
+    behaviour turns the head (InputError when the character has none)."""
     ranges = character.ranges
     channels: dict[str, np.ndarray] = {"eyeBlinkLeft": behaviour.closure, "eyeBlinkRight": behaviour.closure}
     rotations: dict[int, np.ndarray] = {}
@@ -79,6 +92,11 @@ def retarget(behaviour: Behaviour, character: Character, scene: Scene, focus_m: 
             channels[f"eyeLookIn{side}"] = np.clip(-outward, 0.0, 1.0)
             channels[f"eyeLookUp{side}"] = np.clip(up, 0.0, 1.0)
             channels[f"eyeLookDown{side}"] = np.clip(-up, 0.0, 1.0)
+    if behaviour.head_yaw is not None:
+        check_head_joint(character)
+        rotations[character.head] = _joint_rotations(
+            behaviour.head_yaw, behaviour.head_pitch, character, scene, character.head
+        )
     if character.gaze_by is GazeBy.EXPRESSIONS:
         # VRM's lookAt: one gaze for both eyes; expressions use the outward map both ways (as the VRM runtimes do).
         yaw = _mapped(behaviour.yaw, ranges["outward"], ranges["outward"])

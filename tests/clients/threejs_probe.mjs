@@ -30,6 +30,7 @@
 // clamping); a time past the clip's end samples its last frame.
 // --screenshot: also renders the first time from the front (+Z, looking toward -Z)
 //   into an 800x800 PNG; if WebGL is unavailable that is said on stderr, JSON still printed.
+// Draco and meshopt files load with the decoders shipped beside three.js, as a three.js app sets them up.
 // Errors (bad arguments, load failure, page errors, 60 s timeout) go to stderr, exit code 1.
 
 import http from 'node:http';
@@ -45,7 +46,7 @@ const PAGE = `<!doctype html><meta charset="utf-8"><link rel="icon" href="data:,
   "three": "/node_modules/three/build/three.module.js",
   "three/addons/": "/node_modules/three/examples/jsm/"}}</script>`;
 const TYPES = { '.js': 'text/javascript', '.glb': 'model/gltf-binary', '.vrm': 'model/gltf-binary', '.gltf': 'model/gltf+json',
-  '.bin': 'application/octet-stream', '.png': 'image/png', '.jpg': 'image/jpeg',
+  '.bin': 'application/octet-stream', '.wasm': 'application/wasm', '.png': 'image/png', '.jpg': 'image/jpeg',
   '.jpeg': 'image/jpeg', '.webp': 'image/webp', '.ktx2': 'image/ktx2' };
 
 function parseArgs(argv) {
@@ -94,7 +95,10 @@ async function probeInPage({ url, times, screenshot, animation }) {
   // material name -> side ('x': by the sign of the vertex's rest x)
   const PUPIL_SIDES = { PupilLeft: 'left', PupilRight: 'right', Pupil: 'x' };
   const { GLTFLoader } = await import('three/addons/loaders/GLTFLoader.js');
-  const gltf = await new GLTFLoader().loadAsync(url);
+  const { DRACOLoader } = await import('three/addons/loaders/DRACOLoader.js');
+  const { MeshoptDecoder } = await import('three/addons/libs/meshopt_decoder.module.js');
+  const draco = new DRACOLoader().setDecoderPath('/node_modules/three/examples/jsm/libs/draco/gltf/');
+  const gltf = await new GLTFLoader().setDRACOLoader(draco).setMeshoptDecoder(MeshoptDecoder).loadAsync(url);
   const scene = gltf.scene;
   const mixer = new THREE.AnimationMixer(scene);
   const clip = animation === null ? gltf.animations[0] : gltf.animations.find((c) => c.name === animation);

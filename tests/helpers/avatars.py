@@ -82,10 +82,13 @@ bpy.ops.export_scene.gltf(filepath=sys.argv[-1], export_format="GLB", export_dra
 """
 
 
-def gltfpacked(source: Path, target: Path) -> dict:
-    """``source`` compressed by gltfpack -cc (EXT_meshopt_compression, quantized); the new document."""
+def gltfpacked(source: Path, target: Path, *options: str) -> dict:
+    """``source`` compressed by gltfpack -cc (EXT_meshopt_compression, quantized) and ``options`` (``-km``
+    keeps the named materials, so the two pupils stay apart); the new document."""
     require(bool(shutil.which("node")) and GLTFPACK.exists(), "node and the npm package gltfpack (npm ci)")
-    run = subprocess.run(["node", str(GLTFPACK), "-i", str(source), "-o", str(target), "-cc"], capture_output=True)
+    run = subprocess.run(
+        ["node", str(GLTFPACK), "-i", str(source), "-o", str(target), "-cc", *options], capture_output=True
+    )
     assert run.returncode == 0, run.stderr.decode(errors="replace")
     document, _ = read_glb(target)
     assert "EXT_meshopt_compression" in document["extensionsRequired"]

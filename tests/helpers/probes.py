@@ -63,24 +63,40 @@ def export(folder: Path, name: str, *source: str) -> dict[str, Path]:
     return {fmt: folder / f"{name}.{fmt}" for fmt in FORMATS}
 
 
-def client_errors(client: str, output, avatar, truth: dict, track, frames: list[int]) -> dict[str, float]:
+def client_errors(client: str, output, avatar, truth: dict, track, frames: list[int], only_ours: bool = True) -> dict:
     """Worst errors of a client playing the gaze animation in ``output`` at ``frames``, in degrees
     and weight units: ``gaze`` (pupils against the gaze asked for), ``blend`` (morph-driven eyes:
-    pupils against where the blended shapes put them; 0 for bones), ``weight`` (driven targets)."""
+    pupils against where the blended shapes put them; 0 for bones), ``weight`` (driven targets).
+    ``only_ours``: play our clip alone (glTF: the one named after the file; a USD layer has one).
+    A track that turns the head adds ``centre`` (m): how far each eyeball's centre is from where the
+    head's turn about its joint carries the centre the client shows at a probed frame where the head
+    is at rest (one must be probed), the gaze and blend turned with it; and ``carried`` (m), how far
+    the turn moves an eyeball centre at most."""
     behaviour = bake(track, 60.0, smooth=False)
     curves = retarget(behaviour, avatar.character, avatar.scene, 1.5)
-    samples = probe(client, output, [float(behaviour.times[f]) for f in frames], animation=output.stem)
+    samples = probe(
+        client, output, [float(behaviour.times[f]) for f in frames], animation=output.stem if only_ours else None
+    )
     angles = mapped_angles(behaviour, avatar.character, 1.5)
     frame_matrix = np.stack([truth["left"], truth["up"], truth["forward"]], axis=1)
     forward = np.array(truth["forward"])
     by_morphs = avatar.character.gaze_by == "morphs"
     worst = {"gaze": 0.0, "blend": 0.0, "weight": 0.0}
+    turns = head_turns(behaviour, truth)
+    if turns is not None:
+        scene = avatar.scene
+        to_probe = GLTF_AXES[scene.up]  # the probes report positions in glTF's axes, whatever the file's up
+        pivot = to_probe @ scene.world_matrices()[avatar.character.head][:3, 3] * scene.meters_per_unit
+        at_rest = next(s for f, s in zip(frames, samples) if behaviour.head_yaw[f] == 0 == behaviour.head_pitch[f])
+        worst.update(centre=0.0, carried=0.0)
     driven = {(d.node, d.target) for d in avatar.character.morphs}
     for frame, sample in zip(frames, samples):
+        turn = np.eye(3) if turns is None else turns[frame]
         for side in ("Left", "Right"):
             yaw, pitch = (a[frame] for a in angles[side])
-            gaze = frame_matrix @ angles_to_directions(np.array([yaw]), np.array([pitch]))[0]
-            seen = np.array(sample["pupils"][side.lower()]) - np.array(sample["eye_centres"][side.lower()])
+            gaze = turn @ frame_matrix @ angles_to_directions(np.array([yaw]), np.array([pitch]))[0]
+            centre = np.array(sample["eye_centres"][side.lower()])
+            seen = np.array(sample["pupils"][side.lower()]) - centre
             worst["gaze"] = max(worst["gaze"], angle_deg(seen, gaze))
             if by_morphs:  # blended morphs move the pupil along chords: rest + sum of w x (shape at 1 - rest)
                 blend = forward + sum(
@@ -88,11 +104,38 @@ def client_errors(client: str, output, avatar, truth: dict, track, frames: list[
                     for name, look in truth["look_morphs"].items()
                     if look["side"] == side.lower()
                 )
-                worst["blend"] = max(worst["blend"], angle_deg(seen, blend))
+                worst["blend"] = max(worst["blend"], angle_deg(seen, turn @ blend))
+            if turns is not None:
+                rest = np.array(at_rest["eye_centres"][side.lower()])
+                worst["centre"] = max(worst["centre"], float(np.linalg.norm(centre - pivot - turn @ (rest - pivot))))
+                worst["carried"] = max(worst["carried"], float(np.linalg.norm(centre - rest)))
         for node, target in driven:
             name = avatar.scene.nodes[node].targets[target]
             worst["weight"] = max(worst["weight"], abs(sample["weights"][name] - curves.weights[node][frame, target]))
     return worst
+
+
+GLTF_AXES = {
+    (0.0, 1.0, 0.0): np.eye(3),
+    (0.0, 0.0, 1.0): np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]),  # Z up: (x, y, z) -> (x, z, -y)
+}
+"""A file's up axis -> the rotation from its axes to the glTF axes the probes report in."""
+
+
+def head_turns(behaviour, truth: dict) -> np.ndarray | None:
+    """(N, 3, 3) world rotations of the head at each frame of a behaviour that turns it (None when it does
+    not): its yaw (toward the character's left) then pitch (up), no roll, in the character's own frame."""
+    if behaviour.head_yaw is None:
+        return None
+    frame_matrix = np.stack([truth["left"], truth["up"], truth["forward"]], axis=1)
+    yaw, pitch = np.radians(behaviour.head_yaw), np.radians(behaviour.head_pitch)
+    c, s, cp, sp = np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch)
+    zero, one = np.zeros_like(yaw), np.ones_like(yaw)
+    about_up = np.stack([np.stack([c, zero, s], -1), np.stack([zero, one, zero], -1), np.stack([-s, zero, c], -1)], 1)
+    about_left = np.stack(
+        [np.stack([one, zero, zero], -1), np.stack([zero, cp, sp], -1), np.stack([zero, -sp, cp], -1)], 1
+    )
+    return frame_matrix @ about_up @ about_left @ frame_matrix.T
 
 
 TO_USD = """

@@ -6,6 +6,7 @@ from gazeexport.core.errors import InputError
 from rigs.profile import Profile
 
 from .eyes import eye_joint, frame_of
+from .head import HEAD, head_joint
 from .scene import Scene
 from .types import (
     EYE_JOINT,
@@ -53,15 +54,28 @@ def map_character(
         )
     report.append(f"gaze: {gaze.by}, {gaze.note}")
     report.append("not animated: pupil size (the family has no pupil control)")
+    head = head_joint(strategy, scene, eyes, looks, maps)
+    report.append(head.note)
     frame, centres = frame_of(scene, eyes)
     if not eyes:
         report.append("frame: no eye positions in the file, so the glTF convention (+Z forward, +X left) is assumed")
-    return Character(profile.family, frame, eyes, centres, gaze.by, gaze.ranges, tuple(drives), tuple(report))
+    return Character(
+        profile.family,
+        frame,
+        eyes,
+        centres,
+        gaze.by,
+        gaze.ranges,
+        tuple(drives),
+        tuple(report),
+        head.node,
+        head.problem,
+    )
 
 
 def _check_maps(profile: Profile, maps: dict[str, str]) -> None:
     """InputError for a ``--map`` channel the profile does not have."""
-    known = {*EYE_JOINT.values(), *profile.morphs, *profile.morph_patterns}
+    known = {*EYE_JOINT.values(), HEAD, *profile.morphs, *profile.morph_patterns}
     unknown = sorted(set(maps) - known)
     if unknown:
         raise InputError(

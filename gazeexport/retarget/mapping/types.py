@@ -46,6 +46,8 @@ class Character:
     - ``gaze_by``: how the gaze turns the eyes (GazeBy).
     - ``ranges``: direction -> (input_max degrees, output) (the package docstring).
     - ``morphs``: every morph target driven; ``report``: what was found and mapped, and what not.
+    - ``head``: scene node index of the joint ``--head`` turns (an ancestor of the eyes), or None;
+      ``head_problem``: why there is none, with what to do (one line; empty when there is one).
     """
 
     family: str
@@ -56,6 +58,8 @@ class Character:
     ranges: dict[str, tuple[float, float]]
     morphs: tuple[MorphDrive, ...]
     report: tuple[str, ...]
+    head: int | None = None
+    head_problem: str = ""
 
 
 class NoGaze(InputError):
