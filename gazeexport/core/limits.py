@@ -45,9 +45,10 @@ composed stage's prims: characters need a few dozen; OpenUSD's text parser and w
 (26.11's parser crashed between 40,000 and 60,000 levels on an 8 MiB stack)."""
 MAX_USD_PRIMS = 20_000
 """Prims of a USD character's composed stage: real ones have tens to a few thousand (a Skeleton holds all its
-joints in one prim; meshes, materials and their shaders add the rest); our per-prim work after OpenUSD has
-composed the stage (finding the Skeleton, listing the layers, writing the layer over it) takes about 0.1 ms a
-prim, and OpenUSD's own reading and composing as long again, before the count can be taken."""
+joints in one prim; meshes, materials and their shaders add the rest). Bounded on the layers before OpenUSD
+composes them (formats.usd_prim_bound: references can multiply a few hundred bytes into millions of prims,
+which OpenUSD would compose until memory ran out), then counted on the composed stage before our per-prim
+work (finding the Skeleton, listing the layers, writing the layer over it: about 0.1 ms a prim)."""
 MAX_USD_ASSET_PATHS = 100_000
 """Asset paths a USD character's layers name (layers, textures; each layer's distinct ones, summed): real
 ones have hundreds; each is checked on disk, and the bound keeps millions of paths from filling memory."""

@@ -16,6 +16,9 @@ and UDIM tiles expanded). A texture that does not exist is let through: nothing 
 layer OpenUSD cannot parse reaches nothing (OpenUSD reports it when it opens the stage); a package
 entry stored compressed neither (OpenUSD reads only stored entries).
 
+Prims: the layers' composed prim count is bounded (usd_prim_bound) before the stage is composed, and the
+composed stage is counted again (check_composed).
+
 Limits: a crate's values (dictionaries in its metadata) are left to OpenUSD's reader, bounded by
 the file size; the files are checked, then opened by path, so one swapped in between is not seen.
 """
@@ -41,6 +44,7 @@ from gazeexport.core.limits import MAX_ASSET_FILE_BYTES, MAX_USD_ASSET_PATHS, MA
 
 from .suffixes import USD, suffix
 from .uris import inside, usd_relative
+from .usd_prim_bound import ArcCycle, composed_prims_bound
 from .usda_scan import MAGIC, scan_text
 
 CRATE_MAGIC = b"PXR-USDC"
@@ -72,8 +76,20 @@ def open_layers(path: Path, what: str, also: Path | None = None, hint: str = "")
     ``what`` names the file in messages ("USD character"); ``also``: a second file whose folder
     its asset paths may reach too (validate's --character); ``hint`` ends the message for a path
     outside the folders. InputError, one line naming the layer and the asset path, for what the
-    rule refuses (module docstring)."""
-    return _Walk(Path(path), what, also, hint).run()
+    rule refuses (module docstring) and for composition arcs that form a cycle; OverLimit when the layers
+    could compose more than MAX_USD_PRIMS prims (usd_prim_bound), before OpenUSD composes any."""
+    walk = _Walk(Path(path), what, also, hint)
+    layers = walk.run()
+    try:
+        bound = composed_prims_bound(layers[0], MAX_USD_PRIMS) if layers else 0
+    except ArcCycle as cycle:
+        raise InputError(f"{walk.given}: its composition arcs form a cycle (through {cycle}); refused") from None
+    if bound > MAX_USD_PRIMS:
+        raise OverLimit(
+            f"{walk.given}: its layers could compose more than {MAX_USD_PRIMS} prims (every reference, payload and "
+            "variant counted in full); refused"
+        )
+    return layers
 
 
 def check_composed(stage: Usd.Stage, name: str) -> None:

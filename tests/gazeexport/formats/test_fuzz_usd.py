@@ -227,9 +227,30 @@ def test_a_stage_composing_more_prims_than_the_limit_is_refused_in_one_line(tmp_
     )
     rig = _over(folder / "forest.usda", body=body)
     err = _refused(capsys, rig, track, tmp_path / "out.usda")
-    assert f"forest.usda: the composed stage has more than {MAX_USD_PRIMS} prims; refused" in err
+    assert f"forest.usda: its layers could compose more than {MAX_USD_PRIMS} prims" in err
     assert main(["validate", str(rig)]) == 2
     assert f"more than {MAX_USD_PRIMS} prims" in capsys.readouterr().err
+
+
+def test_layers_that_double_their_prims_at_each_reference_are_refused_before_composing(tmp_path, capsys, char_usda):
+    """22 layers of about 100 bytes, each prim referencing the next layer twice, compose 4 million prims: OpenUSD
+    took 5 GiB and aborted on a 6 GiB cap. The bound on the layers refuses them before anything composes."""
+    text, track = char_usda
+    folder = _character_folder(tmp_path, text)
+    for level in range(22):
+        children = (
+            "".join(f'    def Xform "{c}" (references = @./l{level + 1}.usda@</R>) {{}}\n' for c in "ab")
+            if level < 21
+            else '    def Xform "leaf" {}\n'
+        )
+        (folder / f"l{level}.usda").write_text(
+            f'#usda 1.0\n(\n    defaultPrim = "R"\n)\ndef Xform "R"\n{{\n{children}}}\n'
+        )
+    rig = _over(folder / "laughs.usda", body='    def "L" (\n        references = @l0.usda@\n    )\n    {\n    }\n')
+    err = _refused(capsys, rig, track, tmp_path / "out.usda")
+    assert f"laughs.usda: its layers could compose more than {MAX_USD_PRIMS} prims" in err
+    assert main(["validate", str(rig)]) == 2
+    assert f"could compose more than {MAX_USD_PRIMS} prims" in capsys.readouterr().err
 
 
 def _character_folder(tmp_path, text: str):
