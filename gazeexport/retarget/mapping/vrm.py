@@ -149,6 +149,15 @@ class Vrm(ABC):
         except ValueError as error:
             raise InputError(str(error)) from None
 
-    def humanoid_nodes(self, nodes) -> list[int]:
-        """Of the node indices a humanoid gives, those that name a node mapping may use."""
-        return [n for n in nodes if isinstance(n, int) and self.scene.is_candidate(n)]
+    def humanoid_nodes(self, named: list[tuple[str, object]]) -> list[int]:
+        """Of the nodes a humanoid gives for its bones ((bone, node index) pairs), those mapping may use (with
+        --character, the chosen one's); InputError for an index the file has no node for: the humanoid is
+        broken, and guessing the eyes by name instead could turn other nodes."""
+        for bone, node in named:
+            if not (isinstance(node, int) and not isinstance(node, bool) and 0 <= node < len(self.scene.nodes)):
+                raise InputError(
+                    f"the {self.EXTENSION} humanoid's {bone} bone names node {node!r}, which the file does not have "
+                    f"({len(self.scene.nodes)} nodes); fix the humanoid, or name the node with --profile generic "
+                    "--map LeftEye=NODE --map RightEye=NODE"
+                )
+        return [node for _, node in named if self.scene.is_candidate(node)]

@@ -49,8 +49,8 @@ class Vrm0(Vrm):
 
     def joint_hits(self, semantic: str) -> tuple[list[int], str]:
         wanted = self.profile.joints.get(semantic, ())
-        nodes = [b.node for b in self.humanoid.human_bones or () if b.bone in wanted]
-        return self.humanoid_nodes(nodes), f"humanoid {' / '.join(wanted)}"
+        named = [(b.bone, b.node) for b in self.humanoid.human_bones or () if b.bone in wanted]
+        return self.humanoid_nodes(named), f"humanoid {' / '.join(wanted)}"
 
     def binds(self, channel: str, preset: str) -> list[MorphDrive]:
         """Every bind of the groups whose presetName is ``preset`` (any case), on each node holding its mesh."""

@@ -48,8 +48,8 @@ class Vrm1(Vrm):
     def joint_hits(self, semantic: str) -> tuple[list[int], str]:
         wanted = self.profile.joints.get(semantic, ())
         bones = self.humanoid.human_bones or {}
-        nodes = [bone.node for name in wanted if (bone := bones.get(name)) is not None]
-        return self.humanoid_nodes(nodes), f"humanoid {' / '.join(wanted)}"
+        named = [(name, bone.node) for name in wanted if (bone := bones.get(name)) is not None]
+        return self.humanoid_nodes(named), f"humanoid {' / '.join(wanted)}"
 
     def binds(self, channel: str, preset: str) -> list[MorphDrive]:
         """The preset expression's binds (the custom one's when the file has no such preset), weights 0..1."""

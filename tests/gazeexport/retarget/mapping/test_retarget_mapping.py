@@ -9,6 +9,8 @@ tests/gazeexport/retarget/test_retarget_clients.py.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -287,3 +289,38 @@ def test_a_profile_whose_source_and_gaze_no_strategy_reads_is_refused_in_one_lin
     scene = scene_with([("LeftEye", None, 0.03, []), ("RightEye", None, -0.03, [])])
     with pytest.raises(InputError, match="^rig profile odd: source 'names' with gaze.by 'lookAt' is not supported"):
         character_for(scene)
+
+
+@pytest.mark.parametrize("version, bone, node", [("1", "leftEye", 99), ("1", "head", 50), ("0", "rightEye", 7)])
+def test_a_humanoid_bone_naming_a_missing_node_is_refused_not_guessed(version, bone, node):
+    """The generic profile would find VRoid's eye joints by name; a broken humanoid is refused instead."""
+    scene = _vrm1_scene()
+    if version == "0":
+        humanoid = {"humanBones": [{"bone": b, "node": n} for b, n in (("head", 0), ("leftEye", 1), ("rightEye", 2))]}
+        scene = Scene(scene.nodes, {"VRM": {"humanoid": humanoid}})
+        humanoid["humanBones"][2]["node"] = node
+        name = "VRM"
+    else:
+        scene.extensions["VRMC_vrm"]["humanoid"]["humanBones"][bone]["node"] = node
+        name = "VRMC_vrm"
+    with pytest.raises(InputError, match=f"the {name} humanoid's {bone} bone names node {node}, which the file"):
+        character_for(scene, "auto")
+
+
+def test_the_head_joint_is_the_humanoid_head_and_must_carry_the_eyes():
+    character = character_for(_vrm1_scene(), "auto")
+    assert character.head == 0 and "Head: node 'J_Bip_C_Head' (turned by --head)" in character.report
+    # a head beside the eyes, not above them, turns nothing the gaze needs: no head, and why
+    beside = scene_with(
+        [
+            ("Head", None, 0, []),
+            ("LeftEye", None, 0.03, []),
+            ("RightEye", None, -0.03, []),
+            ("Wolf3D_Head", None, 0, ["eyeBlinkLeft", "eyeBlinkRight"]),
+        ]
+    )
+    character = character_for(beside, "auto")
+    assert character.head is None and "is no joint above the eyes" in character.head_problem
+    assert "--map Head=NODE" in character.head_problem
+    with pytest.raises(InputError, match="needs a head joint: 'Head' .* is no joint above the eyes"):
+        retarget(replace(behaviour(10.0, 0.0), head_yaw=np.full(3, 5.0), head_pitch=np.zeros(3)), character, beside)
