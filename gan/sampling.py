@@ -198,8 +198,10 @@ def sample(
             fit = model.checkpoint.blinks
             rate = None if direction.blink_rate is None else direction.blink_rate.of(blinks.rate(fit, label))
             blink = blinks.sample(fit, label, frames, np.random.default_rng([seed, 1]), rate)
-    head = (raw[:, 4], raw[:, 5]) if raw.shape[1] == 6 else (None, None)
-    return GazeTrack(np.arange(frames) / RATE_HZ, raw[:, 0], raw[:, 1], raw[:, 2], blink, *head)
+    extra = iter(raw.T[4:])  # gan.events.sampling.track's optional columns, in order
+    head = (next(extra), next(extra)) if direction.head else (None, None)
+    focus = next(extra, None)
+    return GazeTrack(np.arange(frames) / RATE_HZ, raw[:, 0], raw[:, 1], raw[:, 2], blink, *head, focus)
 
 
 def _check_direction(model: Model, direction: Direction, duration_s: float, loop: bool) -> None:

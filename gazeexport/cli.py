@@ -90,6 +90,15 @@ _output_option = click.option(
 )
 """The output option of ``export`` and ``sample``."""
 
+_focus_option = click.option(
+    "--focus-distance",
+    type=float,
+    default=1.5,
+    show_default=True,
+    help="Metres to the point both eyes converge on (a track's focus_m column, or look-at points, set their own).",
+)
+"""The convergence distance option of ``export`` and ``sample``."""
+
 _data_option = click.option(
     "--data",
     type=click.Path(path_type=Path),
@@ -121,9 +130,7 @@ def cli() -> None:
 @_output_option
 @click.option("--format", "formats", help="Comma-separated formats to write beside -o, e.g. glb,gltf,csv.")
 @click.option("--fps", type=float, default=ANIMATION_FPS, show_default=True, help="Animation frames per second.")
-@click.option(
-    "--focus-distance", type=float, default=1.5, show_default=True, help="Metres to the point both eyes converge on."
-)
+@_focus_option
 @click.option(
     "--no-filter", is_flag=True, help="Follow the track exactly (no removal of tracker spikes and fixation jitter)."
 )
@@ -206,7 +213,8 @@ def _character(rig_name, profile, maps, character, lids_only=False):
     "--look-at",
     "look_at",
     type=click.Path(path_type=Path),
-    help="Targets CSV (time,x,y in device space; see docs/directing.md): the eyes hold each target from its time on.",
+    help="Targets CSV (time,x,y in device space, or time,x_m,y_m,z_m points that set the vergence; see "
+    "docs/directing.md): the eyes hold each target from its time on.",
 )
 @click.option(
     "--attention",
@@ -242,9 +250,7 @@ def _character(rig_name, profile, maps, character, lids_only=False):
 @click.option(
     "--format", "formats", help="Comma-separated formats to write beside -o (default without -o: glb,usda,csv)."
 )
-@click.option(
-    "--focus-distance", type=float, default=1.5, show_default=True, help="Metres to the point both eyes converge on."
-)
+@_focus_option
 @click.option("--no-filter", is_flag=True, help="Animate the sampled track exactly (no saccade-preserving clean-up).")
 @click.option(
     "--plot", is_flag=True, help="Also write the track's trace plot beside the outputs (.png; needs matplotlib)."

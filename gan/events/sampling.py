@@ -27,7 +27,7 @@ from gazeexport.core.track import PUPIL_RANGE_MM
 
 from ..common import blinks
 from ..common.embedding_numpy import embed_labels, label_digits
-from . import directed, head, render
+from . import directed, head, render, vergence
 from .fits import EventGANArchitecture, EventMDNArchitecture, EventModelFit, EventScale, PupilFit
 from .scanpath import RATE_HZ
 
@@ -268,8 +268,9 @@ def track(
     loop: bool = False,
     direction: Direction = UNDIRECTED,
 ) -> np.ndarray:
-    """(frames, 4) x, y, pupil_mm, blink (and head yaw, pitch deg with ``direction.head``: (frames, 6), the eyes
-    then in the turned head, gan.events.head) of one clip for one class label from ``generator`` and the rest of its
+    """(frames, 4) x, y, pupil_mm, blink (then head yaw, pitch deg with ``direction.head``, the eyes then in the
+    turned head, gan.events.head; then the focus distance m when the look-at targets are points,
+    gan.events.vergence) of one clip for one class label from ``generator`` and the rest of its
     checkpoint, ``fit``, directed by ``direction`` (gazeexport.core.direction: the eyes hold its look-at
     targets through gan.events.directed, its blink rate, gaze range and pupil offset); deterministic per seed."""
     rng = np.random.default_rng([seed, 2])
@@ -289,9 +290,14 @@ def track(
     pupil, level = _pupil(fit.pupil, pupil_offset(fit.pupil, label), direction.pupil_offset_mm)
     held = None if plan is None else plan.held
     rendered = render.render(events, fit.motion, pupil, level, flags, rng, loop, held, not direction.head)
-    if not direction.head:
-        return rendered
-    return head.turn_head(rendered, plan.shifts_s, steps[plan.shift_targets])
+    if direction.head:
+        rendered = head.turn_head(rendered, plan.shifts_s, steps[plan.shift_targets])
+    if plan is not None and direction.look_at.targets.distance_m is not None:
+        focus = vergence.focus_distances(
+            frames, plan.shifts_s, plan.shift_targets, direction.look_at.targets.distance_m
+        )
+        rendered = np.column_stack([rendered, focus])
+    return rendered
 
 
 def _blinks_per_minute(fit: EventModelFit, label: int, direction: Direction) -> float | None:

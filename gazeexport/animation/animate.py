@@ -42,7 +42,8 @@ class Behaviour:
     ``times`` (N,) s at k / fps; ``yaw``, ``pitch`` (N,) degrees of the head-space gaze
     (gazeexport.core.gaze conventions), filtered unless asked not to; ``closure`` (N,) lid closure
     0..1 from gazeexport.core.blink; ``pupil_mm`` (N,) pupil diameter; ``head_yaw``, ``head_pitch`` (N,)
-    degrees of the head's turn from rest (the gaze is then relative to the turned head), or None.
+    degrees of the head's turn from rest (the gaze is then relative to the turned head), or None;
+    ``focus_m`` (N,) metres to the point both eyes converge on, or None (the animation's one distance).
     """
 
     fps: float
@@ -53,10 +54,15 @@ class Behaviour:
     pupil_mm: np.ndarray
     head_yaw: np.ndarray | None = None
     head_pitch: np.ndarray | None = None
+    focus_m: np.ndarray | None = None
 
     def directions(self) -> np.ndarray:
         """(N, 3) unit gaze directions in head space (+X left, +Y up, +Z forward)."""
         return angles_to_directions(self.yaw, self.pitch)
+
+    def focus(self, default_m: float) -> float | np.ndarray:
+        """Metres to the point the eyes converge on: the behaviour's own (N,) when it has them, else ``default_m``."""
+        return default_m if self.focus_m is None else self.focus_m
 
 
 def bake(track: GazeTrack, fps: float = ANIMATION_FPS, smooth: bool = True) -> Behaviour:
@@ -75,7 +81,9 @@ def bake(track: GazeTrack, fps: float = ANIMATION_FPS, smooth: bool = True) -> B
         head = tuple(
             np.interp(times + start, track.time, angles) for angles in (track.head_yaw_deg, track.head_pitch_deg)
         )
-    return Behaviour(fps, times, yaw, pitch, closure, np.interp(times + start, track.time, track.pupil_mm), *head)
+    focus = None if track.focus_m is None else np.interp(times + start, track.time, track.focus_m)
+    pupil = np.interp(times + start, track.time, track.pupil_mm)
+    return Behaviour(fps, times, yaw, pitch, closure, pupil, *head, focus)
 
 
 def check_focus(focus_m: float) -> None:
@@ -99,10 +107,11 @@ def animate(
 
 def rig_curves(behaviour: Behaviour, rig: Rig, focus_m: float = 1.5) -> Curves:
     """A baked Behaviour on a built-in rig's eye joints and morph targets (and its ``HEAD_JOINT`` when the
-    behaviour turns the head), the eyes converging at ``focus_m`` metres; at the behaviour's frame rate."""
+    behaviour turns the head), the eyes converging at ``focus_m`` metres (the behaviour's own distances where
+    it has them); at the behaviour's frame rate."""
     check_focus(focus_m)
     centres = {name: rig.joint_position(name) for name in EYE_JOINTS}
-    eye_directions = converge(behaviour.directions(), centres, focus_m)
+    eye_directions = converge(behaviour.directions(), centres, behaviour.focus(focus_m))
     closure = behaviour.closure
     low, high = rig.pupil_range_mm
     pupil = np.clip((behaviour.pupil_mm - low) / (high - low), 0.0, 1.0)

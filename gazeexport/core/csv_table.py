@@ -23,11 +23,11 @@ def read_table(
     max_bytes: int,
     max_rows: int,
     rows_note: str,
-    optional: tuple[str, ...] = (),
-) -> np.ndarray:
-    """(rows, len(columns) [+ len(optional)]) floats of the named ``columns`` of the CSV at ``path``, and of
-    the ``optional`` ones after them when the header has all of them; ``what`` names the file in errors
-    ("track file"), ``rows_note`` explains the row limit, e.g. "(2 h at 240 Hz)"."""
+    optional: tuple[tuple[str, ...], ...] = (),
+) -> tuple[np.ndarray, tuple[tuple[str, ...], ...]]:
+    """(values, groups): (rows, n) floats of the named ``columns`` of the CSV at ``path``, then of each group
+    of ``optional`` columns the header has all of, in that order, and those groups; ``what`` names the file in
+    errors ("track file"), ``rows_note`` explains the row limit, e.g. "(2 h at 240 Hz)"."""
     data = read_regular(path, what, max_bytes)
     try:
         text = data.decode("utf-8-sig")
@@ -44,8 +44,9 @@ def read_table(
     body = [(number, line) for number, line in enumerate(lines[first + 1 :], start=first + 2) if line.strip()]
     if len(body) > max_rows:
         raise InputError(f"{what} {shown(path)} has {len(body)} rows; at most {max_rows} {rows_note}")
-    wanted = (*columns, *optional) if optional and all(name in header for name in optional) else columns
-    return _parse_rows(path, what, body, len(header), [header.index(name) for name in wanted])
+    present = tuple(group for group in optional if all(name in header for name in group))
+    wanted = (*columns, *(name for group in present for name in group))
+    return _parse_rows(path, what, body, len(header), [header.index(name) for name in wanted]), present
 
 
 def _parse_rows(path: Path, what: str, body: list[tuple[int, str]], width: int, columns: list[int]) -> np.ndarray:

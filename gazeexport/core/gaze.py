@@ -42,10 +42,13 @@ def device_to_directions(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return angles_to_directions(*device_to_angles(x, y))
 
 
-def converge(directions: np.ndarray, eye_centres: dict[str, np.ndarray], focus_m: float) -> dict[str, np.ndarray]:
-    """Each eye's (N, 3) unit direction to the common target midpoint + focus_m * direction."""
+def converge(
+    directions: np.ndarray, eye_centres: dict[str, np.ndarray], focus_m: float | np.ndarray
+) -> dict[str, np.ndarray]:
+    """Each eye's (N, 3) unit direction to the common target midpoint + focus_m * direction (``focus_m``
+    metres: one distance, or (N,) one per direction)."""
     midpoint = np.mean(list(eye_centres.values()), axis=0)
-    target = midpoint + focus_m * directions
+    target = midpoint + np.reshape(focus_m, (-1, 1)) * directions
     result = {}
     for name, centre in eye_centres.items():
         ray = target - centre

@@ -1,12 +1,15 @@
 """Look-at targets: where a directed clip's eyes must look, and from when.
 
-CSV: a header ``time,x,y`` (or ``time,yaw_deg,pitch_deg``) and one row per target. ``time`` (s from the
-clip's start, strictly increasing, from 0) is when the target appears; from then until the next row's
-time the eyes hold it. ``x``, ``y`` are the target's direction in the track's device space
-(gazeexport.core.gaze: x to the wearer's right, y downward, (0.5, 0.5) straight ahead; [0, 1] each is the
-eyes' field of 60 x 46 degrees); ``yaw_deg``, ``pitch_deg`` the same direction as angles (yaw + to the
-character's left, pitch + up). A target beyond the eyes' field needs the head to turn (``REACH_DEG``
-with it). Before the first row's time the eyes look about freely.
+CSV: a header ``time,x,y`` (or ``time,yaw_deg,pitch_deg``, or ``time,x_m,y_m,z_m``) and one row per target.
+``time`` (s from the clip's start, strictly increasing, from 0) is when the target appears; from then
+until the next row's time the eyes hold it. ``x``, ``y`` are the target's direction in the track's device
+space (gazeexport.core.gaze: x to the wearer's right, y downward, (0.5, 0.5) straight ahead; [0, 1] each is
+the eyes' field of 60 x 46 degrees); ``yaw_deg``, ``pitch_deg`` the same direction as angles (yaw + to the
+character's left, pitch + up); ``x_m``, ``y_m``, ``z_m`` a point in the head's rest frame (metres from
+midway between the eyes; glTF's axes as the reference head has them: +X the character's left, +Y up, +Z
+forward), which sets the direction and how far both eyes converge (``distance_m``). A target beyond the
+eyes' field needs the head to turn (``REACH_DEG`` with it). Before the first row's time the eyes look about
+freely.
 ``attention`` is the share of each hold the eyes spend on the target; the rest are glances away.
 """
 
@@ -21,10 +24,11 @@ from .csv_table import read_table
 from .errors import InputError
 from .files import shown
 from .gaze import angles_to_device, device_to_angles
-from .limits import MAX_LOOK_AT_FILE_BYTES, MAX_LOOK_AT_ROWS, MAX_TRACK_S
+from .limits import MAX_FOCUS_M, MAX_LOOK_AT_FILE_BYTES, MAX_LOOK_AT_ROWS, MAX_TRACK_S, MIN_FOCUS_M
 
 LOOK_AT_COLUMNS = ("time", "x", "y")
 ANGLE_COLUMNS = ("yaw_deg", "pitch_deg")
+POINT_COLUMNS = ("x_m", "y_m", "z_m")
 REACH_DEG = (80.0, 50.0)
 """Yaw and pitch (deg, either way) a target may have: the eyes' 30 and 23 with a head that turns 50 and 27."""
 DEFAULT_ATTENTION = 0.75
@@ -34,16 +38,21 @@ DEFAULT_ATTENTION = 0.75
 
 @dataclass(frozen=True, eq=False)
 class GazeTargets:
-    """Targets in time order: arrays of equal length N >= 1 (module docstring for units); equal only to itself."""
+    """Targets in time order: arrays of equal length N >= 1 (module docstring for units); ``distance_m``: how
+    far each target is (points only; None: the clip's own focus distance); equal only to itself."""
 
     time: np.ndarray
     x: np.ndarray
     y: np.ndarray
+    distance_m: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         for name in LOOK_AT_COLUMNS:
             object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=np.float64))
         _check(self.time, self.x, self.y)
+        if self.distance_m is not None:
+            object.__setattr__(self, "distance_m", np.asarray(self.distance_m, dtype=np.float64))
+            _check_distances(self.distance_m, len(self.time))
 
     def __len__(self) -> int:
         return len(self.time)
@@ -84,7 +93,11 @@ def _check(time: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
     steps = np.flatnonzero(np.diff(time) <= 0)
     if len(steps):
         raise InputError(f"look-at time must increase strictly; row {steps[0] + 2} does not")
-    yaw, pitch = device_to_angles(x, y)
+    _check_reach(*device_to_angles(x, y))
+
+
+def _check_reach(yaw: np.ndarray, pitch: np.ndarray) -> None:
+    """InputError for the first target (degrees) that head and eyes cannot reach."""
     for name, angles, reach in (("yaw", yaw, REACH_DEG[0]), ("pitch", pitch, REACH_DEG[1])):
         bad = np.flatnonzero(np.abs(angles) > reach)
         if len(bad):
@@ -94,18 +107,42 @@ def _check(time: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
             )
 
 
+def _check_distances(distance_m: np.ndarray, count: int) -> None:
+    if distance_m.shape != (count,):
+        raise InputError("look-at distances must be one per target")
+    bad = np.flatnonzero(~((distance_m >= MIN_FOCUS_M) & (distance_m <= MAX_FOCUS_M)))
+    if len(bad):
+        raise InputError(
+            f"look-at row {bad[0] + 1}'s point is {distance_m[bad[0]]:g} m from the eyes; allowed is "
+            f"{MIN_FOCUS_M:g} to {MAX_FOCUS_M:g} m"
+        )
+
+
+def point_directions(x_m: np.ndarray, y_m: np.ndarray, z_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(device x, device y, distance m) of points in the head's rest frame (module docstring); InputError for
+    one that head and eyes cannot reach (device space holds no direction beyond 90 degrees)."""
+    yaw, pitch = np.degrees(np.arctan2(x_m, z_m)), np.degrees(np.arctan2(y_m, np.hypot(x_m, z_m)))
+    _check_reach(yaw, pitch)
+    return (*angles_to_device(yaw, pitch), np.sqrt(x_m * x_m + y_m * y_m + z_m * z_m))
+
+
 def read_look_at_csv(path: Path) -> GazeTargets:
     """Targets from a look-at CSV (module docstring; gazeexport.core.csv_table's rules); InputError names
     what is wrong. At most MAX_LOOK_AT_FILE_BYTES and MAX_LOOK_AT_ROWS are read."""
     note = "(a target every 0.1 s for 2 h and more)"
     limits = (MAX_LOOK_AT_FILE_BYTES, MAX_LOOK_AT_ROWS, note)
-    values = read_table(path, "look-at file", ("time",), *limits, optional=LOOK_AT_COLUMNS[1:])
-    if values.shape[1] == 1:
-        values = read_table(path, "look-at file", ("time",), *limits, optional=ANGLE_COLUMNS)
-        if values.shape[1] == 1:
-            raise InputError(f"look-at file {shown(path)} needs columns time,x,y or time,yaw_deg,pitch_deg")
-        values = np.column_stack([values[:, 0], *angles_to_device(values[:, 1], values[:, 2])])
+    groups = (LOOK_AT_COLUMNS[1:], ANGLE_COLUMNS, POINT_COLUMNS)
+    values, present = read_table(path, "look-at file", ("time",), *limits, optional=groups)
+    if not present:
+        raise InputError(
+            f"look-at file {shown(path)} needs columns time,x,y or time,yaw_deg,pitch_deg or time,x_m,y_m,z_m"
+        )
+    first = values[:, 1 : 1 + len(present[0])].T  # the first of the header's forms, in groups' order
     try:
-        return GazeTargets(*values.T)
+        if present[0] == ANGLE_COLUMNS:
+            return GazeTargets(values[:, 0], *angles_to_device(*first))
+        if present[0] == POINT_COLUMNS:
+            return GazeTargets(values[:, 0], *point_directions(*first))
+        return GazeTargets(values[:, 0], *first)
     except InputError as error:
         raise InputError(f"look-at file {shown(path)}: {error}") from None

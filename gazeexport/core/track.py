@@ -9,9 +9,11 @@ Conventions (the data set's; docs/formats.md, "The track CSV"):
 - ``head_yaw_deg``, ``head_pitch_deg`` (optional, both or neither): the head's turn from its rest
   (degrees; yaw + toward the character's left, pitch + up, gazeexport.core.gaze's conventions); the eyes'
   x, y are then relative to the turned head. Without them the head stays at rest.
+- ``focus_m`` (optional): how far (metres, from midway between the eyes) both eyes converge; without it
+  they converge at the animation's one focus distance (``--focus-distance``).
 
-CSV: a header ``time,x,y,pupil_mm,blink`` (and ``head_yaw_deg,head_pitch_deg`` when the head turns) and
-one row per sample.
+CSV: a header ``time,x,y,pupil_mm,blink`` (then ``head_yaw_deg,head_pitch_deg`` when the head turns, then
+``focus_m`` when the focus moves) and one row per sample.
 """
 
 from __future__ import annotations
@@ -24,10 +26,11 @@ import numpy as np
 from .csv_table import read_table
 from .errors import InputError
 from .files import shown
-from .limits import MAX_FPS, MAX_TRACK_FILE_BYTES, MAX_TRACK_ROWS, MAX_TRACK_S
+from .limits import MAX_FOCUS_M, MAX_FPS, MAX_TRACK_FILE_BYTES, MAX_TRACK_ROWS, MAX_TRACK_S, MIN_FOCUS_M
 
 CSV_COLUMNS = ("time", "x", "y", "pupil_mm", "blink")
 HEAD_COLUMNS = ("head_yaw_deg", "head_pitch_deg")
+FOCUS_COLUMN = "focus_m"
 HEAD_RANGE_DEG = (90.0, 60.0)
 """How far (deg, yaw and pitch either way) a head can turn on the neck; a track beyond it is rejected."""
 PUPIL_RANGE_MM = (1.0, 10.0)
@@ -45,16 +48,26 @@ class GazeTrack:
     blink: np.ndarray
     head_yaw_deg: np.ndarray | None = None
     head_pitch_deg: np.ndarray | None = None
+    focus_m: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if (self.head_yaw_deg is None) != (self.head_pitch_deg is None):
             raise InputError("a track's head needs both head_yaw_deg and head_pitch_deg, or neither")
-        names = CSV_COLUMNS + (HEAD_COLUMNS if self.has_head else ())
+        names = self.columns
         arrays = {name: np.asarray(getattr(self, name), dtype=np.float64) for name in names}
         arrays["blink"] = arrays["blink"].astype(np.uint8) if _is_binary(arrays["blink"]) else arrays["blink"]
         for name, values in arrays.items():
             object.__setattr__(self, name, values)
         _check(arrays)
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The track's columns, in the CSV's order."""
+        return (
+            CSV_COLUMNS
+            + (HEAD_COLUMNS if self.has_head else ())
+            + ((FOCUS_COLUMN,) if self.focus_m is not None else ())
+        )
 
     @property
     def has_head(self) -> bool:
@@ -95,9 +108,16 @@ def _check(arrays: dict[str, np.ndarray]) -> None:
     if np.any(steps <= 0):
         row = int(np.flatnonzero(steps <= 0)[0]) + 2
         raise InputError(f"track time must increase strictly; row {row} does not")
-    bounds = [("x", (0.0, 1.0)), ("y", (0.0, 1.0)), ("pupil_mm", PUPIL_RANGE_MM)]
+    bounds = [
+        ("x", (0.0, 1.0)),
+        ("y", (0.0, 1.0)),
+        ("pupil_mm", PUPIL_RANGE_MM),
+        (FOCUS_COLUMN, (MIN_FOCUS_M, MAX_FOCUS_M)),
+    ]
     bounds += [(name, (-limit, limit)) for name, limit in zip(HEAD_COLUMNS, HEAD_RANGE_DEG) if name in arrays]
     for name, (low, high) in bounds:
+        if name not in arrays:
+            continue
         values = arrays[name]
         bad = np.flatnonzero((values < low) | (values > high))
         if len(bad):
@@ -111,24 +131,30 @@ def _check(arrays: dict[str, np.ndarray]) -> None:
 
 
 def read_track_csv(path: Path) -> GazeTrack:
-    """Read a track CSV (header ``time,x,y,pupil_mm,blink``, and the head's columns when it has both;
-    gazeexport.core.csv_table's rules);
+    """Read a track CSV (header ``time,x,y,pupil_mm,blink``, the head's columns when it has both, and
+    ``focus_m`` when it has it; gazeexport.core.csv_table's rules);
     InputError names what is wrong. At most MAX_TRACK_FILE_BYTES and MAX_TRACK_ROWS are read."""
     note = f"({MAX_TRACK_S / 3600:g} h at {MAX_FPS:g} Hz)"
-    values = read_table(path, "track file", CSV_COLUMNS, MAX_TRACK_FILE_BYTES, MAX_TRACK_ROWS, note, HEAD_COLUMNS)
+    limits = (MAX_TRACK_FILE_BYTES, MAX_TRACK_ROWS, note)
+    values, present = read_table(path, "track file", CSV_COLUMNS, *limits, (HEAD_COLUMNS, (FOCUS_COLUMN,)))
+    columns = iter(values.T[len(CSV_COLUMNS) :])
+    head = (next(columns), next(columns)) if HEAD_COLUMNS in present else (None, None)
+    focus = next(columns) if (FOCUS_COLUMN,) in present else None
     try:
-        return GazeTrack(*values.T)
+        return GazeTrack(*values.T[: len(CSV_COLUMNS)], *head, focus)
     except InputError as error:
         raise InputError(f"track file {shown(path)}: {error}") from None
 
 
 def track_csv_bytes(track: GazeTrack) -> bytes:
     """The track as CSV text; floats written with repr precision so a round trip is exact."""
-    lines = [",".join(CSV_COLUMNS + (HEAD_COLUMNS if track.has_head else ()))]
+    lines = [",".join(track.columns)]
     columns = (track.time, track.x, track.y, track.pupil_mm)
     for t, x, y, pupil, blink in zip(*(column.tolist() for column in columns), track.blink.tolist()):
         lines.append(f"{t!r},{x!r},{y!r},{pupil!r},{int(blink)}")
     if track.has_head:
         heads = zip(track.head_yaw_deg.tolist(), track.head_pitch_deg.tolist())
         lines[1:] = [f"{line},{yaw!r},{pitch!r}" for line, (yaw, pitch) in zip(lines[1:], heads)]
+    if track.focus_m is not None:
+        lines[1:] = [f"{line},{focus!r}" for line, focus in zip(lines[1:], track.focus_m.tolist())]
     return ("\n".join(lines) + "\n").encode("ascii")

@@ -1,6 +1,7 @@
 """Motion: Behaviour + Character -> Curves, the gaze on the user's own joints and targets.
 
-Both eyes converge on one point ``focus_m`` ahead (gazeexport.core.gaze), in the character's
+Both eyes converge on one point ``focus_m`` ahead (the behaviour's own distances where it has them;
+gazeexport.core.gaze), in the character's
 frame (gazeexport.retarget.mapping). Each eye's yaw (+ toward the character's left) and pitch
 (+ up) are mapped through the character's ranges, per direction: outward is the character's
 left for the left eye and its right for the right eye.
@@ -55,7 +56,7 @@ def eye_angles(behaviour: Behaviour, character: Character, focus_m: float) -> di
     frame = character.frame
     midpoint = np.mean(list(character.centres.values()), axis=0)
     local_centres = {side: frame.T @ (centre - midpoint) for side, centre in character.centres.items()}
-    directions = converge(behaviour.directions(), local_centres, focus_m)
+    directions = converge(behaviour.directions(), local_centres, behaviour.focus(focus_m))
     return {
         side: (np.degrees(np.arctan2(d[:, 0], d[:, 2])), np.degrees(np.arcsin(np.clip(d[:, 1], -1.0, 1.0))))
         for side, d in directions.items()

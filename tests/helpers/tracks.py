@@ -29,6 +29,13 @@ def head_track() -> GazeTrack:
     return replace(plain, head_yaw_deg=25.0 * phase, head_pitch_deg=-10.0 * phase)
 
 
+def focus_track() -> GazeTrack:
+    """synthetic_track() whose eyes converge from 0.25 m out to 4 m and back in (its focus_m column)."""
+    plain = synthetic_track()
+    phase = np.sin(np.pi * plain.time / plain.time[-1])
+    return replace(plain, focus_m=0.25 * 16.0**phase)
+
+
 def write_track_csv(folder: Path, name: str = "track.csv") -> Path:
     """synthetic_track() as our track CSV, folder / name."""
     path = Path(folder) / name

@@ -105,6 +105,8 @@ def test_same_seed_same_bytes(tmp_path, capsys):
         ("time,x,y\n0,nan,0.5\n", "non-finite"),
         ("time,x,y\n", "empty"),
         ("time,x,y\n0,0.5,zz\n", "line 2 is not 3 numbers"),
+        ("time,x_m,y_m,z_m\n0,0,0,0.01\n", "row 1's point is 0.01 m from the eyes; allowed is 0.05 to 1000 m"),
+        ("time,x_m,y_m,z_m\n0,0,0,-1\n", "row 1's target has a yaw of 180 deg"),
     ],
 )
 def test_bad_targets_file_is_one_line_and_status_2(tmp_path, capsys, text, message):
@@ -178,3 +180,32 @@ def test_a_target_beyond_the_eyes_field_asks_for_the_head(tmp_path, capsys):
         ]
     )
     assert status == 2 and "add --head" in capsys.readouterr().err
+
+
+def test_point_targets_converge_the_eyes_at_each_points_distance(tmp_path, capsys):
+    """Targets given as points (examples/look_at_points.csv, metres in the head's rest frame): the eyes hold
+    their directions as other targets', and the track's focus_m reaches each point's distance within the
+    vergence's 0.4 s of the shift to it and holds it until the next shift."""
+    from gan.events.vergence import VERGENCE_S
+    from gazeexport.core.track import read_track_csv
+
+    example = REPO / "examples" / "look_at_points.csv"
+    out = tmp_path / "points.glb"
+    args = ["sample", "--ocean", "HMLHL", "--duration", "10s", "--look-at", str(example), "-o", str(out)]
+    assert main([*args, "--format", "glb,csv"]) == 0
+    capsys.readouterr()
+    track, rows = read_track_csv(tmp_path / "points.csv"), read_look_at_csv(example)
+    points = np.loadtxt(example, delimiter=",", skiprows=1)[:, 1:]
+    np.testing.assert_allclose(rows.distance_m, np.linalg.norm(points, axis=1))
+    for k in range(1, len(rows)):
+        settled = (track.time >= rows.time[k] + 0.5 + VERGENCE_S) & (
+            track.time < (rows.time[k + 1] if k + 1 < len(rows) else np.inf)
+        )
+        np.testing.assert_allclose(track.focus_m[settled], rows.distance_m[k], rtol=1e-9)
+    assert np.all(np.diff(track.focus_m[track.time < rows.time[1]]) == 0)  # held at the first point's
+    clip = read_clip(out)  # the played gaze (both eyes' mean) points at the targets as direction targets do
+    index = np.searchsorted(rows.time, clip.time, side="right") - 1
+    late = clip.time >= rows.time[index] + SETTLE_S
+    yaw, pitch = device_to_angles(clip.x, clip.y)
+    target_yaw, target_pitch = device_to_angles(rows.x[index], rows.y[index])
+    assert np.median(np.hypot(yaw - target_yaw, pitch - target_pitch)[late]) < 1.0

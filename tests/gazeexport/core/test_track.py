@@ -1,5 +1,6 @@
 """GazeTrack and its CSV: exact round trip, and one clear error for each kind of bad input."""
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -7,7 +8,7 @@ import pytest
 
 from gazeexport.core.errors import InputError
 from gazeexport.core.track import CSV_COLUMNS, read_track_csv, track_csv_bytes
-from helpers.tracks import synthetic_track
+from helpers.tracks import focus_track, head_track, synthetic_track
 
 
 def test_csv_round_trip_is_exact(tmp_path: Path):
@@ -17,6 +18,19 @@ def test_csv_round_trip_is_exact(tmp_path: Path):
     back = read_track_csv(path)
     assert path.read_text().splitlines()[0] == "time,x,y,pupil_mm,blink"
     for name in CSV_COLUMNS:
+        np.testing.assert_array_equal(getattr(back, name), getattr(track, name))
+
+
+@pytest.mark.parametrize(
+    "make", [head_track, focus_track, lambda: replace(head_track(), focus_m=focus_track().focus_m)]
+)
+def test_the_optional_columns_round_trip_exactly(tmp_path: Path, make):
+    track = make()
+    path = tmp_path / "t.csv"
+    path.write_bytes(track_csv_bytes(track))
+    back = read_track_csv(path)
+    assert path.read_text().splitlines()[0] == ",".join(track.columns)
+    for name in track.columns:
         np.testing.assert_array_equal(getattr(back, name), getattr(track, name))
 
 
@@ -37,6 +51,7 @@ def test_columns_may_come_in_any_order(tmp_path: Path):
         ("time,x,y,pupil_mm,blink\n0,0.5,0.5,30,0\n1,0.5,0.5,3,0\n", "'pupil_mm' is 30 at row 1"),
         ("time,x,y,pupil_mm,blink\n0,0.5,0.5,3,0.5\n1,0.5,0.5,3,0\n", "'blink' is 0.5 at row 1; allowed is 0 or 1"),
         ("time,x,y,pupil_mm,blink\n0,0.5,0.5,3\n", "line 2 is not 5 numbers"),
+        ("time,x,y,pupil_mm,blink,focus_m\n0,0.5,0.5,3,0,0.01\n1,0.5,0.5,3,0,1\n", "'focus_m' is 0.01 at row 1"),
         ("time,x,y,pupil_mm,blink\n", "track is empty"),
         ("", "is empty"),
     ],

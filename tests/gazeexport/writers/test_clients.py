@@ -19,7 +19,7 @@ from gazeexport.core.hoppe import read_participant
 from gazeexport.core.rotation import quaternion_matrix
 from gazeexport.core.track import track_csv_bytes
 from helpers.probes import ANGLE_TOLERANCE_DEG, CLIENT_FORMATS, WEIGHT_TOLERANCE, export, probe
-from helpers.tracks import head_track, synthetic_track
+from helpers.tracks import focus_track, head_track, synthetic_track
 from rigs import load_rig
 
 
@@ -126,3 +126,36 @@ def test_client_turns_the_head_with_the_eyes_in_it(client, fmt, head_files):
             angle = np.degrees(np.arccos(np.clip(seen @ expected / np.linalg.norm(seen), -1, 1)))
             assert angle < ANGLE_TOLERANCE_DEG, f"{client} {fmt}: {joint} off by {angle:.3f} deg at frame {frame}"
     assert np.degrees(2 * np.arccos(abs(curves.rotations["Head"][len(curves) // 2][3]))) > 20  # it did turn
+
+
+@pytest.fixture(scope="module")
+def focus_files(tmp_path_factory):
+    """focus_track() exported like the others."""
+    track, folder = focus_track(), tmp_path_factory.mktemp("focus")
+    (folder / "focus.csv").write_bytes(track_csv_bytes(track))
+    return track, export(folder, "focus", str(folder / "focus.csv"))
+
+
+@pytest.mark.parametrize("client, fmt", CLIENT_FORMATS)
+def test_client_converges_the_eyes_where_the_track_focuses(client, fmt, focus_files):
+    """A track's focus_m column moves where both eyes converge: each played eye points at the point that far
+    along the gaze, from 0.25 m (the eyes 7 deg inward each) out to 4 m."""
+    track, files = focus_files
+    rig = load_rig("reference")
+    curves = animate(track, rig, smooth=False)
+    frames = sorted({0, len(curves) // 4, len(curves) // 2, 3 * len(curves) // 4, len(curves) - 1})
+    samples = probe(client, files[fmt], [float(curves.times[f]) for f in frames])
+    centres = {name: rig.joint_position(name) for name in ("LeftEye", "RightEye")}
+    inward = []
+    for frame, sample in zip(frames, samples):
+        directions = device_to_directions(track.x[[frame]], track.y[[frame]])
+        expected = converge(directions, centres, track.focus_m[frame])
+        for side, joint in (("left", "LeftEye"), ("right", "RightEye")):
+            seen = np.array(sample["pupils"][side]) - centres[joint]
+            angle = np.degrees(np.arccos(np.clip(seen @ expected[joint][0] / np.linalg.norm(seen), -1, 1)))
+            assert angle < ANGLE_TOLERANCE_DEG, f"{client} {fmt}: {joint} off by {angle:.3f} deg at frame {frame}"
+        left, right = (
+            np.array(sample["pupils"][s]) - centres[j] for s, j in (("left", "LeftEye"), ("right", "RightEye"))
+        )
+        inward.append(np.degrees(np.arccos(left @ right / np.linalg.norm(left) / np.linalg.norm(right))))
+    assert inward[0] > 10 and inward[2] < 1.5  # the vergence angle: about 14 deg at 0.25 m, under 1 deg at 4 m
