@@ -53,15 +53,20 @@ def played_errors(code: str, seed: int, look_at: LookAt, seconds: float, folder:
     return np.hypot(yaw - target_yaw, pitch - target_pitch), clip
 
 
-def world_error(clip, targets: GazeTargets) -> np.ndarray:
-    """(N,) deg between the played world gaze (the eyes' direction turned by the head) and the target."""
+def world_directions(clip) -> np.ndarray:
+    """(N, 3) the played world gaze: the eyes' direction in the head turned by the head (yaw, then pitch)."""
     x, y, z = angles_to_directions(*device_to_angles(clip.x, clip.y)).T
     yaw, pitch = np.radians(clip.head_yaw_deg), np.radians(clip.head_pitch_deg)
     y, z = np.cos(pitch) * y + np.sin(pitch) * z, -np.sin(pitch) * y + np.cos(pitch) * z
     x, z = np.cos(yaw) * x + np.sin(yaw) * z, -np.sin(yaw) * x + np.cos(yaw) * z
+    return np.stack([x, y, z], axis=1)
+
+
+def world_error(clip, targets: GazeTargets) -> np.ndarray:
+    """(N,) deg between the played world gaze and the target."""
     row = np.searchsorted(targets.time, clip.time, side="right") - 1
     aim = angles_to_directions(*device_to_angles(targets.x[row], targets.y[row]))
-    return np.degrees(np.arccos(np.clip(np.sum(np.stack([x, y, z], axis=1) * aim, axis=1), -1.0, 1.0)))
+    return np.degrees(np.arccos(np.clip(np.sum(world_directions(clip) * aim, axis=1), -1.0, 1.0)))
 
 
 def head_rows(seeds: int, folder: Path) -> None:
