@@ -7,7 +7,8 @@ cycling through ``POINTS`` (device space), are sampled with the default model, e
 as ``sample`` writes them and read back with gazeexport.animation.clip. Measured on frames at least
 ``SETTLE_S`` after a change and 0.1 s clear of blinks: the share within ``ON_TARGET_DEG`` of the target and
 the 50th / 95th percentile error of those frames; per change, the time until the gaze has moved 1 deg
-(leaving) and until it is within ``ON_TARGET_DEG`` of the new target (arriving). Printed as markdown.
+(leaving) and until it is within ``ON_TARGET_DEG`` of the new target (arriving). Printed as markdown, with the
+main sequence of the full-attention clips' saccades (gan.evaluation.realism, on 5 s windows).
 Then with ``--head`` (attention 1): targets every ``CHANGE_S`` s through ``WIDE_DEG`` (yaw, pitch), the world
 gaze (the eyes turned by the head, as the file plays them) after it has arrived on each target (within
 ``ON_TARGET_DEG``), including while the head still turns; per shift, the head's turn and peak speed and
@@ -20,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gan.evaluation import realism
 from gan.sampling import sample_code
 from gazeexport.animation.animate import animate
 from gazeexport.animation.clip import read_clip
@@ -37,6 +39,7 @@ CHANGE_S = 4.0
 WIDE_DEG = ((0.0, 0.0), (45.0, 5.0), (-50.0, -10.0), (10.0, 0.0), (25.0, -5.0), (-20.0, 8.0))
 SETTLE_S = 0.6
 ON_TARGET_DEG = 2.0
+WINDOW = 300  # frames of a 5 s window, for the main-sequence fit
 
 
 def played_errors(code: str, seed: int, look_at: LookAt, seconds: float, folder: Path):
@@ -126,6 +129,7 @@ def main() -> None:
         "| attention | on target | hold error p50 / p95 (deg) | leaving p10 / p50 / p90 (s) | arriving p50 / p90 (s) |"
     )
     print("| --- | --- | --- | --- | --- |")
+    windows = []  # the played clips at full attention, as 5 s windows
     with tempfile.TemporaryDirectory() as folder:
         for attention in ATTENTION:
             look_at = LookAt(GazeTargets(times, points[:, 0], points[:, 1]), attention)
@@ -141,6 +145,10 @@ def main() -> None:
                     more_leaving, more_arriving = change_times(clip, error, look_at.targets)
                     leaving += more_leaving
                     arriving += more_arriving
+                    if attention == 1.0:
+                        frames = np.stack([clip.x, clip.y, clip.pupil_mm, clip.blink], axis=1)
+                        whole = len(frames) // WINDOW * WINDOW
+                        windows.append(frames[:whole].reshape(-1, WINDOW, 4))
             held_error = np.concatenate(held)
             print(
                 f"| {attention:g} | {np.mean(on):.3f} | {np.percentile(held_error, 50):.2f} / "
@@ -152,6 +160,12 @@ def main() -> None:
             )
     print(
         f"\n{len(CODES)} codes x {args.seeds} seeds x {args.duration:g} s per attention; a target every {CHANGE_S:g} s"
+    )
+    slope, intercept = realism.main_sequence(np.concatenate(windows))
+    peak = realism.peak_speed(np.concatenate(windows))
+    print(
+        f"\nsaccades at full attention, through the 60 Hz detector: main sequence {slope * 1e3:.2f} ms/deg + "
+        f"{intercept * 1e3:.1f} ms, median peak speed over 10 deg {peak:.0f} deg/s"
     )
     with tempfile.TemporaryDirectory() as folder:
         head_rows(args.seeds, Path(folder))
