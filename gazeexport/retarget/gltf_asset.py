@@ -34,6 +34,7 @@ from gazeexport.core.limits import MAX_ASSET_FILE_BYTES
 from gazeexport.core.rotation import decompose
 from gazeexport.formats import glb, uris
 from gazeexport.formats.accessors import BufferBuilder, element_bytes
+from gazeexport.formats.gltf_animation import AnimationBuilder
 from gazeexport.formats.gltf_files import buffer_data, linked_file, parse_gltf, usable_sizes, views_past_their_buffer
 from gazeexport.formats.gltf_schema import check_document
 from gazeexport.formats.suffixes import GLTF_CONTAINERS, suffix
@@ -253,25 +254,13 @@ def add_animation(asset: GltfAsset, scene: Scene, curves, output: Path, name: st
         buffer_index, base = len(doc["buffers"]), 0
         doc["buffers"].append({"byteLength": 0, "uri": output.with_suffix(".bin").name})
     buffer = BufferBuilder(doc["bufferViews"], doc["accessors"], buffer_index, base)
-
-    def accessor(values: np.ndarray, bounds: bool = False) -> int:
-        return buffer.add(np.asarray(values, np.float32), bounds=bounds)
-
-    times = accessor(curves.times, bounds=True)
-    samplers, channels = [], []
+    clip = AnimationBuilder(buffer, curves.times)
     for path, by_node in (("rotation", curves.rotations), ("weights", curves.weights)):
         for node, values in by_node.items():
             _trs_instead_of_matrix(doc["nodes"][node], scene.nodes[node])  # glTF forbids animating a matrix node
-            samplers.append(
-                {
-                    "input": times,
-                    "output": accessor(values.reshape(-1, 4) if path == "rotation" else values.ravel()),
-                    "interpolation": "LINEAR",
-                }
-            )
-            channels.append({"sampler": len(samplers) - 1, "target": {"node": node, "path": path}})
+            clip.add(node, path, values.reshape(-1, 4) if path == "rotation" else values.ravel())
     doc["animations"].append(
-        {"name": _unique_name(doc["animations"], name), "channels": channels, "samplers": samplers}
+        {"name": _unique_name(doc["animations"], name), "channels": clip.channels, "samplers": clip.samplers}
     )
     doc["buffers"][buffer_index]["byteLength"] = base + len(buffer.data)
     if asset.container == "gltf":

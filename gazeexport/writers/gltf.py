@@ -19,6 +19,7 @@ from gazeexport.core.curves import Curves
 from gazeexport.core.rig import Rig
 from gazeexport.formats import glb
 from gazeexport.formats.accessors import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, BufferBuilder
+from gazeexport.formats.gltf_animation import AnimationBuilder
 
 
 def build_gltf(curves: Curves, rig: Rig, name: str = "Gaze") -> tuple[g.GLTF2, bytes]:
@@ -109,23 +110,19 @@ def _mesh(buffer: BufferBuilder, mesh) -> g.Mesh:
 
 
 def _animation(buffer: BufferBuilder, curves: Curves, rig: Rig, mesh_nodes: dict[str, int], name: str) -> g.Animation:
-    times = buffer.add(curves.times.astype(np.float32), bounds=True)
-    samplers, channels = [], []
-
-    def channel(node: int, path: str, output: np.ndarray) -> None:
-        samplers.append(g.AnimationSampler(input=times, output=buffer.add(output), interpolation="LINEAR"))
-        channels.append(
-            g.AnimationChannel(sampler=len(samplers) - 1, target=g.AnimationChannelTarget(node=node, path=path))
-        )
-
+    clip = AnimationBuilder(buffer, curves.times)
     for joint, quaternions in curves.rotations.items():
         q = quaternions.astype(np.float32)
-        channel(rig.joint_index(joint), "rotation", q / np.linalg.norm(q, axis=1, keepdims=True))
+        clip.add(rig.joint_index(joint), "rotation", q / np.linalg.norm(q, axis=1, keepdims=True))
     zeros = np.zeros(len(curves), np.float32)
     for mesh in rig.meshes:
         if mesh.target_names:
             per_key = np.stack([curves.weights.get(t, zeros).astype(np.float32) for t in mesh.target_names], axis=1)
-            channel(mesh_nodes[mesh.name], "weights", per_key.ravel())
+            clip.add(mesh_nodes[mesh.name], "weights", per_key.ravel())
+    samplers = [g.AnimationSampler(**sampler) for sampler in clip.samplers]
+    channels = [
+        g.AnimationChannel(sampler=c["sampler"], target=g.AnimationChannelTarget(**c["target"])) for c in clip.channels
+    ]
     return g.Animation(name=name, samplers=samplers, channels=channels)
 
 

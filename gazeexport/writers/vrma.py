@@ -28,6 +28,7 @@ from gazeexport.animation.animate import Behaviour
 from gazeexport.core.gaze import angles_to_directions, look_rotations
 from gazeexport.formats import glb
 from gazeexport.formats.accessors import BufferBuilder
+from gazeexport.formats.gltf_animation import AnimationBuilder
 
 EXTENSION = "VRMC_vrm_animation"
 EXPRESSIONS = ("blink", "blinkLeft", "blinkRight")
@@ -57,31 +58,25 @@ def vrma_document(behaviour: Behaviour, name: str = "Gaze") -> tuple[dict, bytes
     """The .vrma's glTF JSON (a dict) and its binary buffer."""
     views, accessors = [], []
     buffer = BufferBuilder(views, accessors)
-    times = buffer.add(behaviour.times.astype(np.float32), bounds=True)
+    clip = AnimationBuilder(buffer, behaviour.times)
     closure = behaviour.closure.astype(np.float32)
     weights = {"blink": closure, "blinkLeft": np.zeros_like(closure), "blinkRight": np.zeros_like(closure)}
-    outputs = [(0, "rotation", buffer.add(look_rotations(behaviour.directions()).astype(np.float32)))]
+    clip.add(0, "rotation", look_rotations(behaviour.directions()))
     nodes = [{"name": "lookAt"}]
     extension, roots = {"specVersion": "1.0"}, [0]
     if behaviour.head_yaw is not None:
         bones = _humanoid_nodes(nodes)
         extension["humanoid"] = {"humanBones": {bone: {"node": node} for bone, node in bones.items()}}
         head = look_rotations(angles_to_directions(behaviour.head_yaw, behaviour.head_pitch))
-        outputs.append((bones["head"], "rotation", buffer.add(head.astype(np.float32))))
+        clip.add(bones["head"], "rotation", head)
         roots.append(bones["hips"])
     first_expression = len(nodes)
     for expression in EXPRESSIONS:
         translation = np.zeros((len(closure), 3), np.float32)
         translation[:, 0] = weights[expression]
-        outputs.append((len(nodes), "translation", buffer.add(translation)))
+        clip.add(len(nodes), "translation", translation)
         nodes.append({"name": expression})
-    animation = {
-        "name": name,
-        "samplers": [{"input": times, "output": output, "interpolation": "LINEAR"} for _, _, output in outputs],
-        "channels": [
-            {"sampler": index, "target": {"node": node, "path": path}} for index, (node, path, _) in enumerate(outputs)
-        ],
-    }
+    animation = {"name": name, "samplers": clip.samplers, "channels": clip.channels}
     presets = {expression: {"node": first_expression + i} for i, expression in enumerate(EXPRESSIONS)}
     extension.update(expressions={"preset": presets}, lookAt={"node": 0})
     blob = bytes(buffer.data)

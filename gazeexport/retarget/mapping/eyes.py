@@ -23,12 +23,7 @@ INTEROCULAR_M = 0.063
 def eye_joint(strategy: Strategy, scene: Scene, semantic: str, maps: dict[str, str]) -> int:
     """The one movable node for eye joint ``semantic`` (``--map`` first, else the strategy's hits); NoGaze
     (with the reason) when there is none, InputError when several could be it."""
-    if semantic in maps:
-        hits, how = scene.find(maps[semantic]), f"--map {semantic}={maps[semantic]}"
-        if not hits:
-            raise InputError(f"{how}: the file has no node called {maps[semantic]!r}")
-    else:
-        hits, how = strategy.joint_hits(semantic)
+    hits, how = joint_candidates(strategy, scene, semantic, maps)
     movable = [i for i in hits if not scene.nodes[i].skinned]
     # An eyeball mesh parented to an eye bone matches the same names: the bone wins.
     for preferred in (
@@ -48,6 +43,17 @@ def eye_joint(strategy: Strategy, scene: Scene, semantic: str, maps: dict[str, s
             "transform of a skinned mesh's node, so those eyes cannot be turned (add eye bones)"
         )
     raise NoGaze(f"no {semantic} ({how})")
+
+
+def joint_candidates(strategy: Strategy, scene: Scene, semantic: str, maps: dict[str, str]) -> tuple[list[int], str]:
+    """(candidate nodes, how they were looked for) for joint channel ``semantic``: the node ``--map`` names
+    (InputError when the file has none of that name), else the strategy's hits."""
+    if semantic not in maps:
+        return strategy.joint_hits(semantic)
+    hits, how = scene.find(maps[semantic]), f"--map {semantic}={maps[semantic]}"
+    if not hits:
+        raise InputError(f"{how}: the file has no node called {maps[semantic]!r}")
+    return hits, how
 
 
 def _several(scene: Scene, semantic: str, movable: list[int]) -> str:

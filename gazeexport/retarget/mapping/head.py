@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 from gazeexport.core.errors import InputError
 
+from .eyes import joint_candidates
 from .scene import Scene
 from .types import MorphDrive, Strategy
 
@@ -35,12 +36,7 @@ def head_joint(
 ) -> HeadJoint:
     """The head joint for ``eyes`` (side -> eye joint node; empty when morph targets ``looks`` turn the
     eyes); InputError only for a ``--map Head`` that names no node or a node that cannot be the head."""
-    if HEAD in maps:
-        hits, how = scene.find(maps[HEAD]), f"--map {HEAD}={maps[HEAD]}"
-        if not hits:
-            raise InputError(f"{how}: the file has no node called {maps[HEAD]!r}")
-    else:
-        hits, how = strategy.joint_hits(HEAD)
+    hits, how = joint_candidates(strategy, scene, HEAD, maps)
     carried = [eyes[side] for side in sorted(eyes)] or sorted({d.node for d in looks})
     heads = [i for i in dict.fromkeys(hits) if not scene.nodes[i].skinned and _carries(scene, i, carried)]
     if len(heads) == 1:

@@ -100,24 +100,33 @@ def test_gltf_and_usd_agree_frame_by_frame_in_blender(usd, synthetic_files):
             assert b["weights"][name] == pytest.approx(value, abs=1e-4), f"{name} at frame {frame}"
 
 
+def exported(tmp_path_factory, name: str, track) -> tuple:
+    """(track, format -> file): the track written as a CSV and exported like the others."""
+    folder = tmp_path_factory.mktemp(name)
+    (folder / f"{name}.csv").write_bytes(track_csv_bytes(track))
+    return track, export(folder, name, str(folder / f"{name}.csv"))
+
+
+def played_quarters(client: str, path: Path, track) -> tuple:
+    """(curves, {eye joint: rest centre}, [(frame, probe sample)]) at the start, quarters and end of the track."""
+    rig = load_rig("reference")
+    curves = animate(track, rig, smooth=False)
+    frames = sorted({0, len(curves) // 4, len(curves) // 2, 3 * len(curves) // 4, len(curves) - 1})
+    samples = probe(client, path, [float(curves.times[f]) for f in frames])
+    return curves, {name: rig.joint_position(name) for name in ("LeftEye", "RightEye")}, list(zip(frames, samples))
+
+
 @pytest.fixture(scope="module")
 def head_files(tmp_path_factory):
-    """head_track() exported like the others."""
-    track, folder = head_track(), tmp_path_factory.mktemp("head")
-    (folder / "head.csv").write_bytes(track_csv_bytes(track))
-    return track, export(folder, "head", str(folder / "head.csv"))
+    return exported(tmp_path_factory, "head", head_track())
 
 
 @pytest.mark.parametrize("client, fmt", CLIENT_FORMATS)
 def test_client_turns_the_head_with_the_eyes_in_it(client, fmt, head_files):
     """The played pupils sit where the head's rotation carries the eyes' gaze: world = head x eyes."""
     track, files = head_files
-    rig = load_rig("reference")
-    curves = animate(track, rig, smooth=False)
-    frames = sorted({0, len(curves) // 4, len(curves) // 2, 3 * len(curves) // 4, len(curves) - 1})
-    samples = probe(client, files[fmt], [float(curves.times[f]) for f in frames])
-    centres = {name: rig.joint_position(name) for name in ("LeftEye", "RightEye")}
-    for frame, sample in zip(frames, samples):
+    curves, centres, samples = played_quarters(client, files[fmt], track)
+    for frame, sample in samples:
         head = quaternion_matrix(curves.rotations["Head"][frame])
         in_head = converge(device_to_directions(track.x[[frame]], track.y[[frame]]), centres, 1.5)
         for side, joint in (("left", "LeftEye"), ("right", "RightEye")):
@@ -130,10 +139,7 @@ def test_client_turns_the_head_with_the_eyes_in_it(client, fmt, head_files):
 
 @pytest.fixture(scope="module")
 def focus_files(tmp_path_factory):
-    """focus_track() exported like the others."""
-    track, folder = focus_track(), tmp_path_factory.mktemp("focus")
-    (folder / "focus.csv").write_bytes(track_csv_bytes(track))
-    return track, export(folder, "focus", str(folder / "focus.csv"))
+    return exported(tmp_path_factory, "focus", focus_track())
 
 
 @pytest.mark.parametrize("client, fmt", CLIENT_FORMATS)
@@ -141,13 +147,9 @@ def test_client_converges_the_eyes_where_the_track_focuses(client, fmt, focus_fi
     """A track's focus_m column moves where both eyes converge: each played eye points at the point that far
     along the gaze, from 0.25 m (the eyes 7 deg inward each) out to 4 m."""
     track, files = focus_files
-    rig = load_rig("reference")
-    curves = animate(track, rig, smooth=False)
-    frames = sorted({0, len(curves) // 4, len(curves) // 2, 3 * len(curves) // 4, len(curves) - 1})
-    samples = probe(client, files[fmt], [float(curves.times[f]) for f in frames])
-    centres = {name: rig.joint_position(name) for name in ("LeftEye", "RightEye")}
+    _, centres, samples = played_quarters(client, files[fmt], track)
     inward = []
-    for frame, sample in zip(frames, samples):
+    for frame, sample in samples:
         directions = device_to_directions(track.x[[frame]], track.y[[frame]])
         expected = converge(directions, centres, track.focus_m[frame])
         for side, joint in (("left", "LeftEye"), ("right", "RightEye")):
