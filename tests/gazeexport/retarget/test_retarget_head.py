@@ -13,13 +13,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gan.sampling import sample_code
 from gazeexport.animation.animate import bake
 from gazeexport.cli import main
+from gazeexport.core.direction import Direction
+from gazeexport.core.gaze import angles_to_directions, look_rotations
+from gazeexport.core.rotation import multiply
+from gazeexport.core.targets import LookAt, read_look_at_csv
 from gazeexport.core.track import track_csv_bytes
+from gazeexport.formats.accessors import read_accessor
 from gazeexport.retarget import gltf_asset
 from gazeexport.retarget.avatar import load_avatar
 from helpers.avatars import FAMILY, MAPS, draco_compressed, gltfpacked, truth_of
 from helpers.probes import ANGLE_TOLERANCE_DEG, client_errors, to_usd
+from helpers.tools import REPO
 from helpers.tracks import head_track, write_track_csv
 
 HEAD_MAPS = {**MAPS, "custom": [*MAPS["custom"], "Head=Bone_003"]}  # no profile knows the custom rig's head either
@@ -138,9 +145,21 @@ def test_a_character_without_a_head_joint_is_refused_in_one_line(avatar_files, t
 
 
 def test_sample_turns_a_characters_head_toward_its_targets(avatar_files, tmp_path):
+    """``sample --look-at --head --rig``: the character's head joint turns as far as the sampled head does."""
+    targets = REPO / "examples" / "look_at_wide.csv"  # shifts of 40 and 85 deg: the head turns 18 deg
     output = tmp_path / "rpm.glb"
-    command = ["sample", "--ocean", "HMLHL", "--duration", "6s", "--look-at", "examples/look_at.csv", "--head"]
+    command = ["sample", "--ocean", "HMLHL", "--duration", "8s", "--look-at", str(targets), "--head"]
     assert main([*command, "--rig", str(avatar_files["readyplayerme"]), "-o", str(output)]) == 0
-    document = gltf_asset.read_asset(output).document
+    asset = gltf_asset.read_asset(output)
+    document = asset.document
     head = next(i for i, n in enumerate(document["nodes"]) if n.get("name") == "Head")
-    assert any(c["target"] == {"node": head, "path": "rotation"} for c in document["animations"][-1]["channels"])
+    animation = document["animations"][-1]
+    channel = next(c for c in animation["channels"] if c["target"] == {"node": head, "path": "rotation"})
+    keys = read_accessor(document, [asset.bin_chunk], animation["samplers"][channel["sampler"]]["output"])
+    # rotation angles: the joint's turn from its first key (the head at rest) against the sampled head's
+    from_rest = multiply(keys.astype(float), np.asarray(keys[0], float) * [-1, -1, -1, 1])
+    turned = np.degrees(2 * np.arccos(np.clip(np.abs(from_rest[:, 3]), 0, 1)))
+    sampled = sample_code("HMLHL", 8.0, 0, direction=Direction(LookAt(read_look_at_csv(targets)), head=True)).track
+    fick = look_rotations(angles_to_directions(sampled.head_yaw_deg, sampled.head_pitch_deg))
+    expected = np.degrees(2 * np.arccos(np.clip(np.abs(fick[:, 3]), 0, 1)))
+    assert expected.max() > 15 and abs(turned.max() - expected.max()) < 0.5, (turned.max(), expected.max())
