@@ -24,7 +24,7 @@ from gan.sampling import sample_code
 from gazeexport.animation.animate import animate
 from gazeexport.animation.clip import read_clip
 from gazeexport.core.direction import Direction
-from gazeexport.core.gaze import angles_to_device, device_to_angles
+from gazeexport.core.gaze import angles_to_device, device_to_angles, directions_to_angles
 from gazeexport.core.rates import RATE_HZ
 from gazeexport.core.targets import GazeTargets, LookAt, read_look_at_csv
 from gazeexport.writers.gltf import glb_bytes
@@ -55,9 +55,7 @@ def figure(clip, targets, title: str) -> bytes:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    world = world_directions(clip)
-    world_yaw = np.degrees(np.arctan2(world[:, 0], world[:, 2]))
-    world_pitch = np.degrees(np.arcsin(np.clip(world[:, 1], -1, 1)))
+    world_yaw, world_pitch = directions_to_angles(world_directions(clip))
     eye_yaw, eye_pitch = device_to_angles(clip.x, clip.y)
     target_yaw, target_pitch = device_to_angles(targets.x, targets.y)
     steps = np.append(targets.time, SECONDS)

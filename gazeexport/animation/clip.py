@@ -26,7 +26,7 @@ from msgspec import UNSET
 from gazeexport.core.blink import PUPIL_COVERED
 from gazeexport.core.errors import InputError
 from gazeexport.core.files import shown
-from gazeexport.core.gaze import angles_to_device
+from gazeexport.core.gaze import angles_to_device, directions_to_angles
 from gazeexport.core.rig import EYE_JOINTS, EYE_SIDES, HEAD_JOINT
 from gazeexport.core.track import PUPIL_RANGE_MM, GazeTrack
 from gazeexport.formats.accessors import AccessorReader
@@ -165,16 +165,12 @@ def forward_of(quaternions: np.ndarray) -> np.ndarray:
 
 def turn_of(head: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(yaw, pitch) degrees of a head's (N, 4) x, y, z, w look rotations from rest (+ yaw: toward its left)."""
-    ahead = forward_of(head)
-    return np.degrees(np.arctan2(ahead[:, 0], ahead[:, 2])), np.degrees(np.arcsin(np.clip(ahead[:, 1], -1, 1)))
+    return directions_to_angles(forward_of(head))
 
 
 def device_of(forward: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Device space x, y (clipped to [0, 1]) of (N, 3) head-space gaze directions (+X left, +Y up, +Z ahead)."""
-    forward = forward / np.linalg.norm(forward, axis=1, keepdims=True)
-    yaw = np.degrees(np.arctan2(forward[:, 0], forward[:, 2]))
-    pitch = np.degrees(np.arcsin(np.clip(forward[:, 1], -1.0, 1.0)))
-    x, y = angles_to_device(yaw, pitch)
+    x, y = angles_to_device(*directions_to_angles(forward / np.linalg.norm(forward, axis=1, keepdims=True)))
     return np.clip(x, 0, 1), np.clip(y, 0, 1)
 
 

@@ -37,6 +37,14 @@ def angles_to_directions(yaw_deg: np.ndarray, pitch_deg: np.ndarray) -> np.ndarr
     return np.stack([np.sin(yaw) * np.cos(pitch), np.sin(pitch), np.cos(yaw) * np.cos(pitch)], axis=-1)
 
 
+def directions_to_angles(directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(yaw, pitch) degrees of (N, 3) unit head-space directions: the inverse of angles_to_directions."""
+    return (
+        np.degrees(np.arctan2(directions[:, 0], directions[:, 2])),
+        np.degrees(np.arcsin(np.clip(directions[:, 1], -1.0, 1.0))),
+    )
+
+
 def device_to_directions(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """(N, 3) unit gaze directions in head space for device points (device_to_angles, then angles_to_directions)."""
     return angles_to_directions(*device_to_angles(x, y))

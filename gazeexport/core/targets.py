@@ -23,7 +23,7 @@ import numpy as np
 from .csv_table import read_table
 from .errors import InputError
 from .files import shown
-from .gaze import angles_to_device, device_to_angles
+from .gaze import angles_to_device, device_to_angles, directions_to_angles
 from .limits import MAX_FOCUS_M, MAX_LOOK_AT_FILE_BYTES, MAX_LOOK_AT_ROWS, MAX_TRACK_S, MIN_FOCUS_M
 
 LOOK_AT_COLUMNS = ("time", "x", "y")
@@ -121,9 +121,11 @@ def _check_distances(distance_m: np.ndarray, count: int) -> None:
 def point_directions(x_m: np.ndarray, y_m: np.ndarray, z_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(device x, device y, distance m) of points in the head's rest frame (module docstring); InputError for
     one that head and eyes cannot reach (device space holds no direction beyond 90 degrees)."""
-    yaw, pitch = np.degrees(np.arctan2(x_m, z_m)), np.degrees(np.arctan2(y_m, np.hypot(x_m, z_m)))
+    points = np.stack([x_m, y_m, z_m], axis=1)
+    distance = np.linalg.norm(points, axis=1)
+    yaw, pitch = directions_to_angles(points / np.maximum(distance, 1e-300)[:, None])
     _check_reach(yaw, pitch)
-    return (*angles_to_device(yaw, pitch), np.sqrt(x_m * x_m + y_m * y_m + z_m * z_m))
+    return (*angles_to_device(yaw, pitch), distance)
 
 
 def read_look_at_csv(path: Path) -> GazeTargets:

@@ -29,7 +29,13 @@ import numpy as np
 
 from gazeexport.core.curves import Curves
 from gazeexport.core.errors import InputError
-from gazeexport.core.gaze import angles_to_directions, continuous_sign, converge, look_rotations
+from gazeexport.core.gaze import (
+    angles_to_directions,
+    continuous_sign,
+    converge,
+    directions_to_angles,
+    look_rotations,
+)
 from gazeexport.core.rotation import matrix_quaternion, multiply
 
 from ..animation.animate import Behaviour
@@ -57,10 +63,7 @@ def eye_angles(behaviour: Behaviour, character: Character, focus_m: float) -> di
     midpoint = np.mean(list(character.centres.values()), axis=0)
     local_centres = {side: frame.T @ (centre - midpoint) for side, centre in character.centres.items()}
     directions = converge(behaviour.directions(), local_centres, behaviour.focus(focus_m))
-    return {
-        side: (np.degrees(np.arctan2(d[:, 0], d[:, 2])), np.degrees(np.arcsin(np.clip(d[:, 1], -1.0, 1.0))))
-        for side, d in directions.items()
-    }
+    return {side: directions_to_angles(d) for side, d in directions.items()}
 
 
 def mapped_angles(
