@@ -1,7 +1,7 @@
 """The strong realism test: boosted trees and a CNN against two real references, with controls.
 
 Usage: python benchmarks/strong_realism.py [--data DIR] [--source NAME=MODELDIR ...] [--seed 0]
-                                          [--cnn NAME ...] [--no-played] [--witness OUT.png]
+                                          [--cnn NAME ...] [--no-played] [--witness OUT.png] [--as-played]
 
 References (gan.data.windows, 5 s windows every 5 s, in the animation view):
 - ``well-tracked``: windows with no tracker loss at all (only the data's 50-500 ms blinks bridged);
@@ -22,6 +22,9 @@ synthetic medians. CNN tests run for the sources named by ``--cnn`` (default: th
 first source as played, or as sampled with --no-played, against the well-tracked reference): the three
 recorded windows it is surest are real, the three synthetic ones it is surest are synthetic, and the three
 synthetic ones it takes most for real, in the animation view.
+``--as-played`` takes the synthetic sets' boosted features without the animation view: the view is there to take
+the recordings' tracker spikes and pupil noise out, and a synthetic track has none, so this compares the
+recordings as a viewer would see the eyes with what the exported file plays (the CNN keeps the view on both).
 """
 
 import argparse
@@ -117,11 +120,20 @@ def main() -> None:
     parser.add_argument("--no-played", action="store_true", help="skip the .glb round trip")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--witness", type=Path, help="also draw the windows the boosted test is surest of (PNG)")
+    parser.add_argument(
+        "--as-played",
+        action="store_true",
+        help="boosted features of the synthetic sets as their files play them, without the animation view that "
+        "takes the recordings' tracker spikes and pupil noise out (the recordings keep it)",
+    )
     args = parser.parse_args()
     sources = args.source or list(SHIPPED_SETS.items())
     started = time.perf_counter()
     references, sets = window_sets(args.data, sources, args.seed, not args.no_played)
-    features = {name: rich_features.features(windows.frames) for name, windows in sets.items()}
+    features = {
+        name: rich_features.features(windows.frames, viewed=not (args.as_played and name not in references))
+        for name, windows in sets.items()
+    }
     print(f"\nsampled and measured in {time.perf_counter() - started:.0f} s\n")
     print_medians(features)
     cnn_sets = args.cnn or [f"{sources[0][0]}{'' if args.no_played else ' played'}"]

@@ -93,9 +93,11 @@ TABLE = (
 )
 
 
-def features(windows: np.ndarray) -> np.ndarray:
-    """(W, len(NAMES)) features of (W, T, 4) raw windows on the animation view (module docstring)."""
-    view = animation_view(np.asarray(windows, np.float64))
+def features(windows: np.ndarray, viewed: bool = True) -> np.ndarray:
+    """(W, len(NAMES)) features of (W, T, 4) raw windows on the animation view (module docstring); ``viewed``
+    False: of the windows as they are (a synthetic track as its exported file plays it, no view applied)."""
+    windows = np.asarray(windows, np.float64)
+    view = animation_view(windows) if viewed else windows
     return np.array([_one(frames) for frames in view]).reshape(len(view), len(NAMES))
 
 
