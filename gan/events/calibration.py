@@ -2,8 +2,8 @@
 and blinks that carry gaze shifts as often as theirs.
 
 Every calibration measures the model as a viewer sees it: ``rendered_tracks``, one ``CHAIN_S`` track per
-training segment's label (fixed seeds) rendered by gan.events.render and taken through the animation view,
-as the segments were.
+training segment's label (fixed seeds) rendered by gan.events.render, which renders through the animation
+view, the view the segments were measured through.
 
 The landing temperature: a mixture density network stopped early on held-out participants is broader than
 the data, so fed its own draws its chain wanders further within a few seconds than a person's gaze does.
@@ -58,7 +58,6 @@ from msgspec.structs import replace
 from gazeexport.core.gaze import device_to_angles
 from gazeexport.core.runs import runs
 
-from ..data.animation_view import animation_view
 from .fits import EventModelFit, EventScale
 from .sampling import NumpyEventMDN, additive_fit, track
 from .scanpath import COUPLED_SHIFT_DEG, RATE_HZ, fixation_spans
@@ -82,10 +81,10 @@ def frame_spread(tracks: list[np.ndarray]) -> np.ndarray:
 
 
 def rendered_tracks(generator: NumpyEventMDN, fit: EventModelFit, labels: np.ndarray) -> list[np.ndarray]:
-    """One ``CHAIN_S`` track per label from ``generator`` and the rest of its checkpoint, ``fit``, in the
-    animation view (fixed seeds): what the calibrations measure, as the recordings are measured."""
+    """One ``CHAIN_S`` track per label from ``generator`` and the rest of its checkpoint, ``fit`` (fixed seeds),
+    as gan.events.render renders it: in the animation view, as the recordings are measured."""
     frames = int(CHAIN_S * RATE_HZ)
-    return [animation_view(track(generator, fit, int(label), frames, SEED + k)) for k, label in enumerate(labels)]
+    return [track(generator, fit, int(label), frames, SEED + k) for k, label in enumerate(labels)]
 
 
 def calibrate(

@@ -47,6 +47,10 @@ next landing point; s_{i+1} = s_i + d_i + D_i.
   at the same phase (the fixation durations in between scaled to fit), its drift repeats the
   first one's, the pupil closes its remaining gap over the last ``LOOP_BLEND_S``, and no blink
   is closer to either end than its lid motion (gazeexport.core.blink).
+- Seen: last, the frames go through gan.data.animation_view (a loop's wrapping round its seam), the view that
+  every fit (gan.events.scanpath) and calibration (gan.events.calibration) measured the recordings and the
+  renderer through, so the exported file plays what they measured: fixations without the drift's frame-to-frame
+  jitter, a pupil without a ripple above a few hertz. Pupil steps stay within ``PUPIL_MAX_STEP_MM``.
 """
 
 from __future__ import annotations
@@ -58,7 +62,7 @@ from gazeexport.core.gaze import angles_to_device, angles_to_directions, device_
 from gazeexport.core.runs import runs
 
 from ..common.blinks import REFRACTORY_S
-from ..data.animation_view import running_mean
+from ..data.animation_view import MEDIAN_FRAMES, PUPIL_MEAN_FRAMES, animation_view, running_mean
 from ..data.saccades import SACCADE_DEG_S, step_speed
 from . import noise
 from .fits import MotionFit, PupilFit
@@ -315,4 +319,16 @@ def render(
     if loop:
         out[:, 3] = drop_edge_blinks(out[:, 3])
         out[-1] = out[0]
-    return out
+    return seen(out, loop)
+
+
+def seen(frames: np.ndarray, loop: bool = False) -> np.ndarray:
+    """(T, 4) rendered frames through gan.data.animation_view, the view every fit and calibration measured the
+    recordings and the renderer through, so the exported file plays what they measured; ``loop``: frames whose
+    last equals the first, viewed as the repeating clip they play (the view wraps around the seam)."""
+    if not loop:
+        return animation_view(frames)
+    period = len(frames) - 1
+    pad = MEDIAN_FRAMES // 2 + PUPIL_MEAN_FRAMES // 2  # how far the view reaches on either side
+    wrapped = animation_view(frames[np.arange(-pad, period + pad) % period])[pad : pad + period]
+    return np.concatenate([wrapped, wrapped[:1]])

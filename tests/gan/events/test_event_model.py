@@ -181,7 +181,6 @@ def test_landing_levels_are_calibrated_to_the_segments_per_trait_bin():
 
 def test_fixation_durations_are_calibrated_on_what_the_detector_finds_in_rendered_tracks():
     from gan.common.embedding_numpy import label_digits
-    from gan.data.animation_view import animation_view
 
     frames = np.zeros((120, 4))
     frames[:, :2] = 0.5
@@ -194,7 +193,7 @@ def test_fixation_durations_are_calibrated_on_what_the_detector_finds_in_rendere
 
     def rendered(offset) -> np.ndarray:
         made = NumpyEventMDN(model.t, replace(ARCHITECTURE, duration_level_offset=offset))
-        tracks = [animation_view(track(made, FIT, int(label), 3600, 40 + k)) for k, label in enumerate(labels)]
+        tracks = [track(made, FIT, int(label), 3600, 40 + k) for k, label in enumerate(labels)]
         return np.array([calibration.mean_fixation_s(frames) for frames in tracks])
 
     before = rendered(None)
@@ -311,6 +310,21 @@ def test_loops_lead_back_into_their_first_frame(seed):
     assert np.abs(frames[-2, 2] - frames[-1, 2]) <= render.PUPIL_MAX_STEP_MM + 1e-12
     blink = frames[:, 3]
     assert blink[:5].max() == 0 and blink[-11:].max() == 0  # no blink cut in two by the wrap
+
+
+def test_rendered_frames_are_seen_as_the_fits_saw_the_recordings_and_a_loop_round_its_seam():
+    from gan.data.animation_view import animation_view
+
+    rng = np.random.default_rng(0)
+    frames = np.column_stack([rng.random((61, 3)), rng.random(61) > 0.8])
+    np.testing.assert_array_equal(render.seen(frames), animation_view(frames))
+    period = frames[:60]
+    looped = render.seen(np.vstack([period, period[:1]]), loop=True)
+    np.testing.assert_array_equal(looped[-1], looped[0])
+    for shift in (1, 7, 59):  # a looping clip has no first frame: viewed from any frame on, the same frames
+        turned = np.roll(period, -shift, axis=0)
+        seen = render.seen(np.vstack([turned, turned[:1]]), loop=True)[:-1]
+        np.testing.assert_allclose(seen, np.roll(looped[:-1], -shift, axis=0), atol=1e-12)
 
 
 @pytest.mark.parametrize("kind", ["event-mdn", "event-cgan"])
