@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 from strong_realism import WINDOW, synthetic
 
+from gan.data.animation_view import animation_view
 from gan.data.labels import TRAITS
 from gan.data.windows import load_recordings, make_windows
 from gan.evaluation import rich_features
@@ -76,7 +77,7 @@ def main() -> None:
     recordings, _ = load_recordings(args.data)
     frames, bins, owners = make_windows(recordings, WINDOW, WINDOW)
     participant_bins = {int(p): tuple(bins[owners == p][0]) for p in np.unique(owners)}
-    real = per_participant(rich_features.features(frames), owners)
+    real = per_participant(rich_features.features(animation_view(frames)), owners)
     made = synthetic(load_model(args.models / "joint"), owners, bins, args.seed, True)[" played"]
     model = per_participant(rich_features.features(made.frames), made.groups)
     rng = np.random.default_rng(args.seed)

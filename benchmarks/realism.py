@@ -8,7 +8,9 @@ gan.sampling.load_model
 and samples ``--windows`` windows with gan.sampling.sample_windows, their labels the joint classes of
 real windows drawn at random (so the bins follow the data's mix). The baseline: gan.evaluation.baseline fitted to
 the real windows, ``--windows`` windows, each given the bins of a random real window (a source without
-personality, compared with every bin). All measures are taken on gan.data.animation_view.animation_view.
+personality, compared with every bin). Everything is measured as a viewer sees it: the recordings and the baseline
+(which draws the recordings' steps) through gan.data.animation_view, each source's windows as its exported file
+plays them (gan.sampling.as_played).
 Printed as markdown: the realism measures; the boosted two-sample accuracy per source against the real
 windows and against the well-tracked ones (no loss at all), each beside its real-vs-real control; event
 distances per measure (median over the 15 trait bins, the real floor between two halves of the
@@ -23,11 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
+from gan.data.animation_view import animation_view
 from gan.data.labels import JOINT
 from gan.data.windows import labels_for, load_recordings, make_windows
 from gan.evaluation import baseline
 from gan.evaluation.realism_report import compare, markdown, well_tracked_reference
-from gan.sampling import SHIPPED_SETS, load_model, sample_windows
+from gan.sampling import SHIPPED_SETS, as_played, load_model, sample_windows
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -54,17 +57,19 @@ class Clock:
 
 
 def synthetic_sets(args, recordings, real, bins, clock: Clock) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """{source name: (raw windows, their (n, 5) bins)}: every --source, then the baseline."""
+    """{source name: (windows as seen, their (n, 5) bins)}: every --source as played, then the baseline in the
+    animation view."""
     sets = {}
     for index, (name, folder) in enumerate(args.source):
         rng = np.random.default_rng([args.seed, 1 + index])
         model = load_model(folder / "joint")
         drawn = bins[rng.integers(len(bins), size=args.windows)]
-        sets[name] = (sample_windows(model, labels_for(drawn, JOINT), rng), drawn)
+        sets[name] = (as_played(model, sample_windows(model, labels_for(drawn, JOINT), rng)), drawn)
         clock.lap(f"sampling {name} ({args.windows} windows)")
     rng = np.random.default_rng([args.seed, 0])
     fitted = baseline.fit(recordings, real)
-    sets["baseline"] = (baseline.sample(fitted, args.windows, rng), bins[rng.integers(len(bins), size=args.windows)])
+    made = animation_view(baseline.sample(fitted, args.windows, rng))
+    sets["baseline"] = (made, bins[rng.integers(len(bins), size=args.windows)])
     clock.lap(f"fitting and sampling the baseline ({args.windows} windows)")
     return sets
 

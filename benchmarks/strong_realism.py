@@ -1,7 +1,7 @@
 """The strong realism test: boosted trees and a CNN against two real references, with controls.
 
 Usage: python benchmarks/strong_realism.py [--data DIR] [--source NAME=MODELDIR ...] [--seed 0]
-                                          [--cnn NAME ...] [--no-played] [--witness OUT.png] [--as-played]
+                                          [--cnn NAME ...] [--no-played] [--witness OUT.png]
 
 References (gan.data.windows, 5 s windows every 5 s, in the animation view):
 - ``well-tracked``: windows with no tracker loss at all (only the data's 50-500 ms blinks bridged);
@@ -9,9 +9,12 @@ References (gan.data.windows, 5 s windows every 5 s, in the animation view):
 Sources: each ``--source NAME=MODELDIR`` (default: the shipped ``events`` and ``paper`` sets) samples,
 for every participant of the bridged reference, 60 s clips of that participant's code from
 MODELDIR/joint (as many as cover the participant's windows), cut into 5 s windows that carry the
-participant's id as their group. ``NAME played`` is the same clips exported to .glb at 60 fps as ``sample``
-writes them (the paper model's tracks through the animation's clean-up filter, the event model's as they
-are) and read back with gazeexport.animation.clip, so the synthetic side is also measured on what the file plays.
+participant's id as their group, as a file exported at 60 fps plays them (gan.sampling.as_played: the event
+model's as rendered, in the animation view; the paper model's gaze through the export's clean-up filter).
+``NAME played`` is the same clips exported to .glb at 60 fps as ``sample`` writes them and read back with
+gazeexport.animation.clip, so the synthetic side is also measured on what the file itself plays. The recordings
+are seen through the animation view, which takes their tracker spikes and pupil noise out; the synthetic sets are
+not viewed again.
 
 Printed as markdown: the medians of gan.evaluation.rich_features.TABLE and the pupil pulses per minute for every
 set; per reference, the boosted-tree and CNN two-sample accuracies (gan.evaluation.two_sample, 5 participant folds)
@@ -21,10 +24,7 @@ synthetic medians. CNN tests run for the sources named by ``--cnn`` (default: th
 ``--witness OUT.png`` also draws what the boosted test sees (gan.evaluation.two_sample.boosted_scores: the
 first source as played, or as sampled with --no-played, against the well-tracked reference): the three
 recorded windows it is surest are real, the three synthetic ones it is surest are synthetic, and the three
-synthetic ones it takes most for real, in the animation view.
-``--as-played`` takes the synthetic sets' boosted features without the animation view: the view is there to take
-the recordings' tracker spikes and pupil noise out, and a synthetic track has none, so this compares the
-recordings as a viewer would see the eyes with what the exported file plays (the CNN keeps the view on both).
+synthetic ones it takes most for real, as the tests see them.
 """
 
 import argparse
@@ -35,10 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
+from gan.data.animation_view import animation_view
 from gan.data.labels import joint_class
 from gan.data.windows import WELL_TRACKED, load_recordings, make_windows
 from gan.evaluation import rich_features, two_sample
-from gan.sampling import SHIPPED_SETS, load_model, sample
+from gan.sampling import SHIPPED_SETS, as_played, load_model, sample
 from gazeexport.animation.animate import animate
 from gazeexport.animation.clip import read_clip
 from gazeexport.core.rates import RATE_HZ
@@ -76,7 +77,8 @@ def played(track, folder: Path, rig, clean: bool) -> np.ndarray:
 
 
 def synthetic(model, owners: np.ndarray, bins: np.ndarray, seed: int, with_played: bool):
-    """({set name suffix: Windows}) clips for every participant's code, as tracks and as played."""
+    """({set name suffix: Windows}) clips for every participant's code, as played (gan.sampling.as_played) and
+    as read back from the .glb."""
     rig = load_rig("reference")
     made = {"": ([], []), " played": ([], [])}
     with tempfile.TemporaryDirectory() as folder:
@@ -85,7 +87,7 @@ def synthetic(model, owners: np.ndarray, bins: np.ndarray, seed: int, with_playe
             label = joint_class(tuple(int(b) for b in bins[owners == participant][0]))
             for clip in range(int(np.ceil(count * WINDOW / RATE_HZ / CLIP_S))):
                 track = sample(model, label, CLIP_S, seed * 100_000 + int(participant) * 100 + clip)
-                sides = [("", track_frames(track))]
+                sides = [("", as_played(model, track_frames(track)[None])[0])]
                 if with_played:
                     sides.append((" played", played(track, Path(folder), rig, model.tracks_are_clean)))
                 for suffix, frames in sides:
@@ -120,20 +122,11 @@ def main() -> None:
     parser.add_argument("--no-played", action="store_true", help="skip the .glb round trip")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--witness", type=Path, help="also draw the windows the boosted test is surest of (PNG)")
-    parser.add_argument(
-        "--as-played",
-        action="store_true",
-        help="boosted features of the synthetic sets as their files play them, without the animation view that "
-        "takes the recordings' tracker spikes and pupil noise out (the recordings keep it)",
-    )
     args = parser.parse_args()
     sources = args.source or list(SHIPPED_SETS.items())
     started = time.perf_counter()
     references, sets = window_sets(args.data, sources, args.seed, not args.no_played)
-    features = {
-        name: rich_features.features(windows.frames, viewed=not (args.as_played and name not in references))
-        for name, windows in sets.items()
-    }
+    features = {name: rich_features.features(windows.frames) for name, windows in sets.items()}
     print(f"\nsampled and measured in {time.perf_counter() - started:.0f} s\n")
     print_medians(features)
     cnn_sets = args.cnn or [f"{sources[0][0]}{'' if args.no_played else ' played'}"]
@@ -156,7 +149,7 @@ def window_sets(data: Path, sources, seed: int, with_played: bool) -> tuple[dict
         frames, bins, owners = make_windows(
             recordings, WINDOW, WINDOW, **({} if rule is None else {"max_bridged_s": rule})
         )
-        references[name] = two_sample.Windows(frames, owners)
+        references[name] = two_sample.Windows(animation_view(frames), owners)
         if rule is None:
             all_bins, all_owners = bins, owners
         print(f"{name}: {len(frames)} windows of 5 s from {len(np.unique(owners))} participants")
@@ -168,8 +161,7 @@ def window_sets(data: Path, sources, seed: int, with_played: bool) -> tuple[dict
 
 
 def witness(real, made, features: dict, name: str, count: int = 3) -> bytes:
-    """The trace PNG of the windows the boosted test is surest of (module docstring), in the animation view."""
-    from gan.data.animation_view import animation_view
+    """The trace PNG of the windows the boosted test is surest of (module docstring), as the tests see them."""
     from gan.evaluation import figures
 
     real_scores, made_scores = two_sample.boosted_scores(real, made, (features["well-tracked"], features[name]))
@@ -181,7 +173,7 @@ def witness(real, made, features: dict, name: str, count: int = 3) -> bytes:
     tracks = {}
     for title, (windows, chosen) in picks.items():
         for rank, index in enumerate(chosen, start=1):
-            tracks[f"{title} {rank}"] = animation_view(windows.frames[index])
+            tracks[f"{title} {rank}"] = windows.frames[index]
     return figures.traces(tracks)
 
 

@@ -24,6 +24,8 @@ from threadpoolctl import threadpool_limits
 from gazeexport.core.direction import Direction
 from gazeexport.core.errors import InputError
 from gazeexport.core.files import shown
+from gazeexport.core.filter import filter_gaze
+from gazeexport.core.gaze import angles_to_device, device_to_angles
 from gazeexport.core.limits import MAX_TRACK_S
 from gazeexport.core.rates import RATE_HZ
 from gazeexport.core.track import GazeTrack
@@ -235,3 +237,17 @@ def sample_windows(model: Model, labels: np.ndarray, rng: np.random.Generator) -
     raw = model.normaliser.decode(model.generator.windows(noise, np.asarray(labels)))
     raw[..., 3] = [blinks.sample(model.checkpoint.blinks, int(label), raw.shape[1], rng) for label in labels]
     return raw
+
+
+def as_played(model: Model, windows: np.ndarray) -> np.ndarray:
+    """(W, T, 4) ``model``'s windows (x, y, pupil mm, blink at 60 Hz) as a file exported at 60 fps plays them:
+    a clean model's (Model.tracks_are_clean: the event model renders in the animation view) as they are, the
+    paper model's with the gaze through the export's clean-up filter (gazeexport.core.filter), pupil and blinks
+    as they are."""
+    windows = np.array(windows, np.float64)
+    if model.tracks_are_clean:
+        return windows
+    for frames in windows:
+        yaw, pitch = filter_gaze(*device_to_angles(frames[:, 0], frames[:, 1]), RATE_HZ)
+        frames[:, 0], frames[:, 1] = angles_to_device(yaw, pitch)
+    return windows

@@ -12,7 +12,7 @@
 What they and the benchmarks build on:
 - ``classifier``: the 1-D CNN judge and both protocols' splits (torch); ``metrics``: inception score,
   Wasserstein-1, mean-curve movement.
-- ``realism``: realism measures on the animation view; ``realism_report``: their tables.
+- ``realism``: realism measures of windows as a viewer sees them; ``realism_report``: their tables.
 - ``rich_features``: the strong test's per-window features; ``two_sample``: the boosted-tree and CNN
   two-sample tests with participant folds.
 - ``baseline``: the procedural generator without personality that the models are measured against.

@@ -1,27 +1,26 @@
 """Realism measures of windows as a viewer sees them: numpy only.
 
-Input: (W, T, 4) raw windows at 60 Hz, as elsewhere in gan/: x, y in device space ([0, 1], y grows
-downward), pupil in mm, blink 0/1; where needed (W, 5) O, C, E, A, N bins (0..2) and (W,) owners
-(participant ids). Every measure is taken on
-``animation_view``, applied alike to real and synthetic windows.
+Input: (W, T, 4) windows at 60 Hz as a viewer sees them: x, y in device space ([0, 1], y grows
+downward), pupil in mm, blink 0/1; recordings through gan.data.animation_view (which takes their tracker
+spikes and pupil noise out), synthetic tracks as their exported file plays them (gan.sampling.as_played);
+where needed (W, 5) O, C, E, A, N bins (0..2) and (W,) owners (participant ids).
 
 Units: gaze steps and spreads in device units (a step is sqrt(dx^2 + dy^2) from frame k to k + 1);
 pupil in mm; saccade amplitudes in degrees and durations in seconds (gan.data.saccades); blink rates in
 blinks per minute. A step "touches a blink" when frame k or k + 1 is a blink frame; such steps are
 left out of the step measures (gaze and pupil there are interpolated by the cleaning).
 
-- ``realism``: pooled view measures (border, spread, steps, stillness, pupil steps);
+- ``realism``: pooled measures (border, spread, steps, stillness, pupil steps);
 - ``event_distances``: Wasserstein-1 per trait, bin and gan.data.saccades measure against the real windows
   of the bin, and ``real_floor``: the same between two halves of the real participants;
 - ``main_sequence`` and ``peak_speed``: saccade duration against amplitude, and peak speeds;
-- ``per_bin_summary``: gan.data.stats' per-bin blink rate and means on the view.
+- ``per_bin_summary``: gan.data.stats' per-bin blink rate and means.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..data.animation_view import animation_view
 from ..data.labels import BIN_LETTERS, TRAITS
 from ..data.saccades import MEASURES, RATE_HZ, detect, step_speed
 from ..data.stats import per_bin_stats
@@ -32,15 +31,15 @@ STILL = 0.005  # device units: a step shorter than this is still
 
 
 def realism(windows: np.ndarray) -> dict[str, float]:
-    """Pooled measures of raw windows on the animation view (module docstring for units)."""
-    view = animation_view(windows)
-    clear = _clear_steps(view)
-    steps = _gaze_steps(view)[clear]
-    pupil = _pupil_steps(view)[clear]
+    """Pooled measures of windows as seen (module docstring for units)."""
+    seen = np.asarray(windows, np.float64)
+    clear = _clear_steps(seen)
+    steps = _gaze_steps(seen)[clear]
+    pupil = _pupil_steps(seen)[clear]
     result = {
-        "border": float(_at_border(view).mean()),
-        "spread_x": float(np.median(view[..., 0].std(axis=1))),
-        "spread_y": float(np.median(view[..., 1].std(axis=1))),
+        "border": float(_at_border(seen).mean()),
+        "spread_x": float(np.median(seen[..., 0].std(axis=1))),
+        "spread_y": float(np.median(seen[..., 1].std(axis=1))),
     }
     result |= dict(zip(("step_p50", "step_p90"), np.percentile(steps, [50, 90]).tolist()))
     result["still"] = float(np.mean(steps < STILL))
@@ -52,7 +51,7 @@ def realism(windows: np.ndarray) -> dict[str, float]:
 def event_distances(
     windows: np.ndarray, bins: np.ndarray, real: np.ndarray, real_bins: np.ndarray
 ) -> dict[tuple[str, str, str], float]:
-    """{(trait, bin letter, measure): W1} between the gan.data.saccades measures (on the animation view, unfiltered)
+    """{(trait, bin letter, measure): W1} between the gan.data.saccades measures (unfiltered)
     of the windows of that bin and of the real windows of that bin; NaN where a side has no event."""
     ours, theirs = _events(windows), _events(real)
     result = {}
@@ -77,8 +76,8 @@ def real_floor(
 
 def saccades(windows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Amplitude (deg), duration (s: (end - first) / 60) and peak step speed (deg/s) of each saccade that
-    gan.data.saccades detects on the animation view."""
-    events = detect(animation_view(windows))
+    gan.data.saccades detects."""
+    events = detect(np.asarray(windows, np.float64))
     found = events.saccades
     speed = step_speed(events.directions)
     peaks = np.array([speed[w, first:end].max() for w, first, end in zip(found.window, found.first, found.end)])
@@ -100,9 +99,9 @@ def peak_speed(windows: np.ndarray, min_amplitude_deg: float = 10.0) -> float:
 
 
 def per_bin_summary(windows: np.ndarray, bins: np.ndarray) -> dict:
-    """gan.data.stats.per_bin_stats on the animation view: per trait and bin letter, window count, blinks per
-    minute, mean x, mean y and mean pupil (mm)."""
-    return per_bin_stats(animation_view(windows), bins)
+    """gan.data.stats.per_bin_stats: per trait and bin letter, window count, blinks per minute, mean x, mean y and
+    mean pupil (mm)."""
+    return per_bin_stats(np.asarray(windows, np.float64), bins)
 
 
 def _gaze_steps(view: np.ndarray) -> np.ndarray:
@@ -134,5 +133,5 @@ def _first_half(owners: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 
 
 def _events(windows: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """gan.data.saccades measures (samples, window of each) of raw windows on the animation view, unfiltered."""
-    return detect(animation_view(windows), filtered=False).measures()
+    """gan.data.saccades measures (samples, window of each) of windows as seen, unfiltered."""
+    return detect(np.asarray(windows, np.float64), filtered=False).measures()

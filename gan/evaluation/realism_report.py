@@ -1,10 +1,12 @@
 """Realism of synthetic sources next to the recordings: numbers (``compare``) and markdown (``markdown``).
 
-Used by ``gazeexport evaluate`` (gan.evaluation) and ``benchmarks/realism.py``. A source is
-(raw windows, their (n, 5) bins); a source without personality (the procedural baseline) gets
-the bins of random real windows, so its per-bin cells compare it with every bin. The source
-named ``baseline`` is what the event distances count against. All measures are realism's (gan.evaluation),
-on the animation view, but the two-sample test: two_sample's boosted trees on rich_features,
+Used by ``gazeexport evaluate`` (gan.evaluation) and ``benchmarks/realism.py``. Everything is compared as a
+viewer sees it: the recordings through gan.data.animation_view (``compare`` views them), and a source as
+(windows as seen, their (n, 5) bins): a model's as its exported file plays them (gan.sampling.as_played), the
+procedural baseline's through the view, as the recordings whose steps it draws. A source without personality
+(the baseline) gets the bins of random real windows, so its per-bin cells compare it with every bin. The
+source named ``baseline`` is what the event distances count against. All measures are realism's
+(gan.evaluation), but the two-sample test: two_sample's boosted trees on rich_features,
 against each real reference (``bridged``: the windows compared everywhere else, losses up to 0.2 s
 bridged; ``well-tracked``: windows with no loss, when given), folded by participant, with the
 real-vs-real control (two halves of the reference's participants) beside it. Each synthetic window is
@@ -18,6 +20,7 @@ import numpy as np
 
 from gazeexport.core.errors import InputError
 
+from ..data.animation_view import animation_view
 from ..data.saccades import MEASURES
 from ..data.windows import WELL_TRACKED, make_windows
 from . import rich_features, two_sample
@@ -44,13 +47,13 @@ TARGETS = (
 
 
 def well_tracked_reference(recordings) -> two_sample.Windows | None:
-    """The recordings' windows with no tracker loss at all (the data's 50-500 ms blinks bridged), grouped by
-    participant; None when no window is clear."""
+    """The recordings' windows with no tracker loss at all (the data's 50-500 ms blinks bridged) in the animation
+    view, grouped by participant; None when no window is clear."""
     try:
         frames, _, owners = make_windows(recordings, max_bridged_s=WELL_TRACKED)
     except InputError:
         return None
-    return two_sample.Windows(frames, owners)
+    return two_sample.Windows(animation_view(frames), owners)
 
 
 def compare(
@@ -62,8 +65,10 @@ def compare(
     lap=lambda name: None,
     well_tracked: two_sample.Windows | None = None,
 ) -> dict:
-    """Every measure for the real windows and each source (module docstring); ``lap(step)`` after each step;
-    ``well_tracked``: the second reference of the two-sample test."""
+    """Every measure for the ``real`` windows (as gan.data.windows makes them) and each source (module docstring);
+    ``lap(step)`` after each step; ``well_tracked``: the second reference of the two-sample test
+    (well_tracked_reference)."""
+    real = animation_view(real)
     everything = {"real": real} | {name: windows for name, (windows, _) in sources.items()}
     result = {"realism": {name: realism(windows) for name, windows in everything.items()}}
     lap("realism measures")
@@ -112,7 +117,7 @@ def compare(
 
 def two_sample_tests(references: dict[str, two_sample.Windows], sources: dict, seed: int) -> tuple[dict, dict]:
     """({reference: {source: boosted accuracy}}, {reference: control accuracy, NaN under 4 participants}) of
-    ``sources`` ({name: (raw windows, bins)}) against each reference."""
+    ``sources`` ({name: (windows as seen, bins)}) against each reference (windows as seen)."""
     made = {source: (windows, rich_features.features(windows)) for source, (windows, _) in sources.items()}
     accuracies, controls = {}, {}
     for name, reference in references.items():

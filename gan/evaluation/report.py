@@ -219,11 +219,14 @@ def markdown(metrics: dict) -> str:
     lines += distribution_summary(metrics["distributions"], metrics["targets"]["distributions"]) + [""]
     lines += distribution_detail(metrics["distributions"])
     lines += [
-        "## Realism in the animation view (gan.evaluation.realism)",
+        "## Realism as a viewer sees it (gan.evaluation.realism)",
         "",
         (
-            "What a viewer sees: a 5-frame median on gaze and pupil and a 150 ms mean on the pupil, alike for every "
-            "source; joint models with the real windows' codes, the baseline given random real windows' bins."
+            "The recordings through the animation view (a 5-frame median on gaze and pupil and a 150 ms mean on the "
+            "pupil take the tracker's spikes and pupil noise out), each model's windows as its exported file plays "
+            "them (the event model renders through the same view, the paper model's gaze plays through the export's "
+            "clean-up filter), the baseline through the view; joint models with the real windows' codes, the "
+            "baseline given random real windows' bins."
         ),
         "",
     ]

@@ -1,7 +1,8 @@
 """Rich per-window features for the strong two-sample test: what a viewer of 5 s of eyes could notice.
 
-Input: (W, T, 4) raw windows at 60 Hz (x, y device space, pupil mm, blink 0/1), taken alike from
-recordings and synthetic tracks through ``gan.data.animation_view.animation_view``. Output: (W, len(NAMES)) floats,
+Input: (W, T, 4) windows at 60 Hz (x, y device space, pupil mm, blink 0/1) as a viewer sees them: recordings
+through ``gan.data.animation_view.animation_view``, synthetic tracks as their exported file plays them
+(gan.sampling.as_played). Output: (W, len(NAMES)) floats,
 columns as ``NAMES``; a window without the events a feature needs gets the feature's neutral value
 (0, or the window length for an interval), so every row is finite.
 
@@ -32,7 +33,6 @@ import numpy as np
 from gazeexport.core.rates import RATE_HZ
 from gazeexport.core.runs import runs
 
-from ..data.animation_view import animation_view
 from ..data.stats import PULSE_S, pulses
 
 SACCADE_STEP = 0.03  # device units per frame
@@ -93,12 +93,10 @@ TABLE = (
 )
 
 
-def features(windows: np.ndarray, viewed: bool = True) -> np.ndarray:
-    """(W, len(NAMES)) features of (W, T, 4) raw windows on the animation view (module docstring); ``viewed``
-    False: of the windows as they are (a synthetic track as its exported file plays it, no view applied)."""
+def features(windows: np.ndarray) -> np.ndarray:
+    """(W, len(NAMES)) features of (W, T, 4) windows as seen (module docstring)."""
     windows = np.asarray(windows, np.float64)
-    view = animation_view(windows) if viewed else windows
-    return np.array([_one(frames) for frames in view]).reshape(len(view), len(NAMES))
+    return np.array([_one(frames) for frames in windows]).reshape(len(windows), len(NAMES))
 
 
 def _band_shares(values: np.ndarray, bands) -> list[float]:
@@ -124,7 +122,7 @@ def _quantiles(values: np.ndarray, q) -> list[float]:
 
 
 def _one(frames: np.ndarray) -> list[float]:
-    """The NAMES of one (T, 4) window in the animation view."""
+    """The NAMES of one (T, 4) window as seen."""
     closed = frames[:, 3] > 0.5
     x, y, pupil = frames[:, 0], frames[:, 1], frames[:, 2]
     return [*_position(frames), *_gaze_motion(x, y, closed), *_pupil(pupil, closed), *_blinks(x, y, closed)]

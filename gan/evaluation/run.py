@@ -12,9 +12,10 @@ same files):
 3. The measures (gan.evaluation.measures) under both classifier protocols: "paper", one random split with
    ``test_fraction`` for test (the paper's code held out 1 %, half of it for validation), whose test windows overlap
    training windows of the same participants; "participant-disjoint", ``folds`` grouped folds.
-4. Realism in the animation view (realism_report): the joint model with data codes, ``others`` (e.g. the other
-   shipped set) and the baseline against the real windows (the two-sample test also against the well-tracked
-   ones); ``TRACE_S`` traces of a recording and of each joint model.
+4. Realism as a viewer sees it (realism_report: the recordings in the animation view, each model's windows as its
+   exported file plays them): the joint model with data codes, ``others`` (e.g. the other shipped set) and the
+   baseline against the real windows (the two-sample test also against the well-tracked ones); ``TRACE_S``
+   traces of a recording and of each joint model, seen so too.
 5. The targets (gan.evaluation.targets) and the report (gan.evaluation.report).
 
 Only this module samples models.
@@ -36,7 +37,7 @@ from ..data.animation_view import animation_view
 from ..data.labels import CONDITIONINGS, JOINT, TRAITS, class_bins, code, joint_class
 from ..data.saccades import RATE_HZ
 from ..data.windows import WELL_TRACKED, labels_for, load_recordings, make_windows
-from ..sampling import Model, sample, sample_windows
+from ..sampling import Model, as_played, sample, sample_windows
 from . import baseline, figures, measures, realism_report, report, targets
 from .classifier import participant_folds, random_split
 from .measures import JOINT_SETS, SyntheticSet
@@ -121,7 +122,7 @@ def evaluate(
         "paper": targets.PAPER,
         "protocols": protocols,
     } | _measured(real, bins, sets, events, config)
-    log("realism in the animation view")
+    log("realism as a viewer sees it")
     return _report_files(metrics, recordings, real, bins, owners, sets, events, models, others or {}, config, started)
 
 
@@ -209,17 +210,21 @@ def _realism_sources(
     bins, sets: dict[str, SyntheticSet], models: dict[str, Model], others: dict[str, Model], config: EvalConfig
 ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """realism_report's sources: the joint model with data codes, each of ``others`` (3 x ``windows``, data
-    codes) and the baseline (given random real windows' bins), {name: (windows, bins)}."""
+    codes), both as played, and the baseline in the animation view (given random real windows' bins),
+    {name: (windows, bins)}."""
     rng = np.random.default_rng([config.seed, 2])
     sources = {}
     if "joint-data" in sets:
         joint = sets["joint-data"]
-        sources[f"evaluated ({models['joint'].checkpoint.architecture.kind})"] = (joint.windows, joint.bins)
+        sources[f"evaluated ({models['joint'].checkpoint.architecture.kind})"] = (
+            as_played(models["joint"], joint.windows),
+            joint.bins,
+        )
     for name, model in others.items():
         drawn = bins[rng.integers(len(bins), size=3 * config.windows)]
-        sources[name] = (sample_windows(model, labels_for(drawn, JOINT), rng), drawn)
+        sources[name] = (as_played(model, sample_windows(model, labels_for(drawn, JOINT), rng)), drawn)
     pooled = sets["baseline"].windows
-    sources["baseline"] = (pooled, bins[rng.integers(len(bins), size=len(pooled))])
+    sources["baseline"] = (animation_view(pooled), bins[rng.integers(len(bins), size=len(pooled))])
     return sources
 
 
@@ -227,8 +232,8 @@ def _traces(
     recordings, models: dict[str, Model], others: dict[str, Model], config: EvalConfig
 ) -> dict[str, np.ndarray]:
     """``TRACE_S`` of a recording (the middle one of its stretches with no tracker loss at all, from the first
-    recording that has one) and of each joint model (the recording's code, the config's seed), all in the
-    animation view."""
+    recording that has one) in the animation view and of each joint model (the recording's code, the config's
+    seed) as played."""
     frames = int(TRACE_S * RATE_HZ)
     result = {}
     for recording in recordings:
@@ -236,7 +241,7 @@ def _traces(
         if len(clear):
             start = clear[len(clear) // 2]
             name = f"participant {recording.participant} ({code(recording.bins)})"
-            result[name] = recording.features[start : start + frames]
+            result[name] = animation_view(recording.features[start : start + frames])
             label = joint_class(recording.bins)
             break
     else:
@@ -245,5 +250,5 @@ def _traces(
     for name, model in (joint | others).items():
         track = sample(model, label, (frames - 1) / RATE_HZ, config.seed)
         channels = [track.x, track.y, track.pupil_mm, track.blink]
-        result[f"{name} ({code(class_bins(label))})"] = np.stack(channels, axis=1)
-    return {name: animation_view(track) for name, track in result.items()}
+        result[f"{name} ({code(class_bins(label))})"] = as_played(model, np.stack(channels, axis=1)[None])[0]
+    return result

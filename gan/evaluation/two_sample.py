@@ -10,8 +10,8 @@ ones score.
 - ``boosted``: gradient-boosted trees (scikit-learn's HistGradientBoostingClassifier, the ``eval``
   extra) on gan.evaluation.rich_features, with permutation importance on the held-out folds (the accuracy lost
   when one feature's values are shuffled among the test windows), so every remaining gap has a name;
-- ``cnn``: a small 1-D convolutional network (torch, the ``train`` extra) on the windows themselves in
-  the animation view: x, y, pupil, blink and the frame-to-frame differences of x, y and pupil, each
+- ``cnn``: a small 1-D convolutional network (torch, the ``train`` extra) on the windows themselves:
+  x, y, pupil, blink and the frame-to-frame differences of x, y and pupil, each
   standardised on the training side.
 
 Accuracies are on held-out windows, pooled over the folds.
@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..data.animation_view import animation_view
 from . import rich_features
 
 FOLDS = 5
@@ -34,7 +33,8 @@ CNN_BATCH = 64
 
 @dataclass(frozen=True)
 class Windows:
-    """One side of a test: (W, T, 4) raw windows and (W,) the group (participant) of each."""
+    """One side of a test: (W, T, 4) windows as seen (recordings through gan.data.animation_view, synthetic
+    tracks as played, gan.sampling.as_played) and (W,) the group (participant) of each."""
 
     frames: np.ndarray
     groups: np.ndarray
@@ -116,9 +116,9 @@ def boosted_scores(
 
 
 def cnn_channels(frames: np.ndarray) -> np.ndarray:
-    """(W, 7, T) the CNN's input: the animation view's x, y, pupil, blink and the steps of x, y, pupil
+    """(W, 7, T) the CNN's input: x, y, pupil, blink of windows as seen and the steps of x, y, pupil
     (the first step repeated so every channel has T frames), unstandardised."""
-    view = animation_view(np.asarray(frames, np.float64))
+    view = np.asarray(frames, np.float64)
     steps = np.diff(view[..., :3], axis=1, prepend=view[:, :1, :3])
     steps[:, 0] = steps[:, 1]
     return np.concatenate([view, steps], axis=-1).transpose(0, 2, 1).astype(np.float32)

@@ -9,7 +9,6 @@ import pytest
 
 from gan.common import blinks
 from gan.data import stats
-from gan.data.animation_view import animation_view
 from gan.data.labels import JOINT, JOINT_CLASSES, class_bins, joint_class
 from gan.data.windows import WELL_TRACKED, Recording, load_recordings, make_windows
 from gan.events import render, scanpath
@@ -131,19 +130,37 @@ def test_pulses_counts_a_swell_and_return_but_not_a_slow_drift():
 
 
 def test_the_default_pupil_does_not_pulse():
-    """Over 4 codes x 2 min the shipped default's pupil, as a viewer sees it, pulses no more often than twice
+    """Over 4 codes x 2 min the shipped default's pupil, as its file plays it, pulses no more often than twice
     the recordings' well-tracked segments do (0.65 per minute, measured by gan.events.scanpath.fit_motion's data)."""
     model = load_named(None, JOINT, "LHHLH")
     count, minutes = 0, 0.0
     for seed, code in enumerate(((0, 2, 2, 0, 2), (2, 1, 0, 2, 0), (1, 1, 1, 1, 1), (2, 2, 2, 2, 2))):
         track = sample(model, joint_class(code), 120.0, seed)
-        frames = np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1)[None]
-        view = animation_view(frames)[0]
+        view = np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1)
         away = ~scanpath.near_blink(view[:, 3] > 0.5, int(stats.PULSE_S * RATE_HZ))
         count += stats.pulses(view[:, 2], away)
         minutes += away.sum() / RATE_HZ / 60
     assert count / minutes <= 2 * 0.65
     assert render.PUPIL_MAX_STEP_MM == 0.1
+
+
+def test_the_default_pupil_moves_as_slowly_as_the_recordings_when_played():
+    """Over 4 codes x 2 min the shipped default's pupil, as its file plays it, changes no faster than the
+    recordings' well-tracked windows in the animation view, within the realism target's 20 %: per 5 s window
+    the speed over 0.1 s (gan.evaluation.rich_features) has a median p50 / p90 of 0.29 / 0.77 mm/s there
+    (benchmarks/strong_realism.py). A renderer whose output the file plays without that view's smoothing
+    rippled at 0.52 / 1.61 mm/s."""
+    from gan.evaluation import rich_features
+
+    model = load_named(None, JOINT, "LHHLH")
+    windows = []
+    for seed, code in enumerate(((0, 2, 2, 0, 2), (2, 1, 0, 2, 0), (1, 1, 1, 1, 1), (2, 2, 2, 2, 2))):
+        track = sample(model, joint_class(code), 120.0, seed)
+        frames = np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1)
+        windows.append(frames[:7200].reshape(-1, 300, 4))
+    features = rich_features.features(np.concatenate(windows))
+    speed = {q: np.median(features[:, rich_features.NAMES.index(f"pupil_speed_p{q}")]) for q in (50, 90)}
+    assert speed[50] <= 1.2 * 0.29 and speed[90] <= 1.2 * 0.77
 
 
 def test_the_default_pupil_does_not_shimmer():

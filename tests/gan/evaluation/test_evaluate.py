@@ -263,7 +263,7 @@ def test_evaluate_end_to_end(extras, hoppe, tmp_path, capsys):
     assert all(0.0 <= a <= 1.0 for by_source in realism["two_sample"].values() for a in by_source.values())
     assert set(realism["closer_than_baseline"]) == {"evaluated (durupinar-cgan-1d)", "events (shipped)"}
     report = (out / "report.md").read_text()
-    assert "## Realism in the animation view (gan.evaluation.realism)" in report and "| events (shipped) |" in report
+    assert "## Realism as a viewer sees it (gan.evaluation.realism)" in report and "| events (shipped) |" in report
     assert "| boosted two-sample accuracy (0.5: indistinguishable) | vs bridged | vs well-tracked |" in report
     assert "## Shared trajectory (mean-curve movement)" in report
     assert (

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gan.data.animation_view import animation_view
 from gan.data.saccades import MEASURES, RATE_HZ
 from gan.evaluation import realism, realism_report, two_sample
 from gazeexport.core.gaze import FIELD_OF_VIEW_DEG
@@ -65,7 +66,7 @@ def test_animation_view_median_removes_a_one_frame_spike_and_keeps_blinks():
     window = windows_of(0.5, 0.4, pupil=3.0)
     window[0, 100, :3] = (0.9, 0.1, 6.0)
     window[0, 50:60, 3] = 1
-    view = realism.animation_view(window)
+    view = animation_view(window)
     np.testing.assert_array_equal(view[0, :, 0], 0.5)
     np.testing.assert_array_equal(view[0, :, 1], 0.4)
     np.testing.assert_allclose(view[0, :, 2], 3.0)
@@ -74,7 +75,7 @@ def test_animation_view_median_removes_a_one_frame_spike_and_keeps_blinks():
 
 def test_animation_view_pupil_running_mean_spreads_a_step_over_nine_frames():
     pupil = np.where(np.arange(T) < 150, 3.0, 4.0)  # a step: the median keeps it, the 9-frame mean ramps it
-    view = realism.animation_view(windows_of(0.5, 0.5, pupil=pupil))[0, :, 2]
+    view = animation_view(windows_of(0.5, 0.5, pupil=pupil))[0, :, 2]
     np.testing.assert_allclose(view[146:155], 3 + np.arange(1, 10) / 9)
     np.testing.assert_allclose(view[:146], 3.0)
     np.testing.assert_allclose(view[155:], 4.0)

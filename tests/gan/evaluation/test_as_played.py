@@ -1,0 +1,36 @@
+"""The realism tests measure a model's windows as its exported file plays them (gan.sampling.as_played)."""
+
+import numpy as np
+import pytest
+
+from gan.data.labels import joint_class, parse_code
+from gan.sampling import SHIPPED_SETS, as_played, load_model, sample
+from gazeexport.animation.animate import animate
+from gazeexport.animation.clip import read_clip
+from gazeexport.core.rates import RATE_HZ
+from gazeexport.writers.gltf import glb_bytes
+from rigs import load_rig
+
+GAZE_ATOL = 1e-3
+
+
+def frames_of(track) -> np.ndarray:
+    return np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1).astype(np.float64)
+
+
+@pytest.mark.parametrize("name", ["events", "paper"])
+def test_as_played_is_what_the_exported_glb_plays(name, tmp_path):
+    model = load_model(SHIPPED_SETS[name] / "joint")
+    track = sample(model, joint_class(parse_code("HMLHL")), 5.0, 3)
+    rig, path = load_rig("reference"), tmp_path / "clip.glb"
+    path.write_bytes(glb_bytes(animate(track, rig, fps=RATE_HZ, smooth=not model.tracks_are_clean), rig))
+    played = frames_of(read_clip(path))
+    raw = frames_of(track)
+    seen = as_played(model, raw[None])[0]
+    # device units (1e-3 is about 0.1 deg): read back from the eyes' float32 rotations, which converge 1.5 m ahead
+    np.testing.assert_allclose(seen[:, :2], played[:, :2], atol=GAZE_ATOL)
+    np.testing.assert_allclose(seen[:, 2], played[:, 2], atol=1e-3)  # mm, through the pupil morph's weight
+    if model.tracks_are_clean:
+        np.testing.assert_array_equal(seen, raw)  # rendered as a viewer sees it: played as it is
+    else:
+        assert np.abs(raw[:, :2] - played[:, :2]).max() > 10 * GAZE_ATOL  # the file plays the filtered gaze
