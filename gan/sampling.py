@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from gazeexport.core.blink import blink_runs, covered, eyelid_weights
 from gazeexport.core.direction import Direction
 from gazeexport.core.errors import InputError
 from gazeexport.core.files import shown
@@ -240,14 +241,16 @@ def sample_windows(model: Model, labels: np.ndarray, rng: np.random.Generator) -
 
 
 def as_played(model: Model, windows: np.ndarray) -> np.ndarray:
-    """(W, T, 4) ``model``'s windows (x, y, pupil mm, blink at 60 Hz) as a file exported at 60 fps plays them:
-    a clean model's (Model.tracks_are_clean: the event model renders in the animation view) as they are, the
-    paper model's with the gaze through the export's clean-up filter (gazeexport.core.filter), pupil and blinks
-    as they are."""
+    """(W, T, 4) ``model``'s windows (x, y, pupil mm, blink at 60 Hz) as a file exported at 60 fps plays them: the
+    gaze of a clean model (Model.tracks_are_clean: the event model renders in the animation view) as it is, the
+    paper model's through the export's clean-up filter (gazeexport.core.filter); the pupil as it is; a blink on
+    every frame where the played lids cover the pupil (gazeexport.core.blink), which a tracker filming the
+    character would flag, as the recordings' blinks are flagged."""
     windows = np.array(windows, np.float64)
-    if model.tracks_are_clean:
-        return windows
+    times = np.arange(windows.shape[1]) / RATE_HZ
     for frames in windows:
-        yaw, pitch = filter_gaze(*device_to_angles(frames[:, 0], frames[:, 1]), RATE_HZ)
-        frames[:, 0], frames[:, 1] = angles_to_device(yaw, pitch)
+        if not model.tracks_are_clean:
+            yaw, pitch = filter_gaze(*device_to_angles(frames[:, 0], frames[:, 1]), RATE_HZ)
+            frames[:, 0], frames[:, 1] = angles_to_device(yaw, pitch)
+        frames[:, 3] = covered(eyelid_weights(blink_runs(times, frames[:, 3]), times))
     return windows

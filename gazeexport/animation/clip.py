@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from msgspec import UNSET
 
-from gazeexport.core.blink import PUPIL_COVERED
+from gazeexport.core.blink import covered
 from gazeexport.core.errors import InputError
 from gazeexport.core.files import shown
 from gazeexport.core.gaze import angles_to_device, directions_to_angles
@@ -172,8 +172,3 @@ def device_of(forward: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Device space x, y (clipped to [0, 1]) of (N, 3) head-space gaze directions (+X left, +Y up, +Z ahead)."""
     x, y = angles_to_device(*directions_to_angles(forward / np.linalg.norm(forward, axis=1, keepdims=True)))
     return np.clip(x, 0, 1), np.clip(y, 0, 1)
-
-
-def covered(closure: np.ndarray) -> np.ndarray:
-    """1 where a lid closure (0 open, 1 closed) covers the pupil (module docstring), else 0."""
-    return (np.asarray(closure) >= PUPIL_COVERED - 1e-6).astype(np.uint8)

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 from msgspec import UNSET
 
+from gazeexport.core.blink import covered
 from gazeexport.core.errors import InputError
 from gazeexport.core.files import shown
 from gazeexport.core.rig import EYE_SIDES
@@ -28,7 +29,7 @@ from gazeexport.formats.accessors import AccessorReader
 from gazeexport.formats.gltf_files import load_gltf
 from gazeexport.formats.gltf_schema import Sampler, check_document, typed
 
-from .clip import covered, device_of, forward_of, turn_of
+from .clip import device_of, forward_of, turn_of
 
 BLINKS = ("blink", *(f"blink{side}" for side in EYE_SIDES.values()))
 """The preset expressions that close the lids: both eyes, then each side's."""

@@ -46,6 +46,12 @@ def _smoothstep(u: np.ndarray) -> np.ndarray:
     return u * u * (3.0 - 2.0 * u)
 
 
+def covered(closure: np.ndarray) -> np.ndarray:
+    """1 where a lid closure (0 open, 1 closed) covers the pupil (at least ``PUPIL_COVERED``), else 0: the frames an
+    eye tracker filming the character would flag as a blink."""
+    return (np.asarray(closure) >= PUPIL_COVERED - 1e-6).astype(np.uint8)
+
+
 def eyelid_weights(runs: np.ndarray, times: np.ndarray) -> np.ndarray:
     """(N,) lid closure in [0, 1] at ``times`` (s) for blink ``runs`` (from blink_runs)."""
     weights = np.zeros(len(times))
