@@ -34,11 +34,10 @@ def running_mean(values: np.ndarray, width: int = PUPIL_MEAN_FRAMES) -> np.ndarr
 
 
 def animation_view(frames: np.ndarray) -> np.ndarray:
-    """(..., T, 4) frames as a viewer sees them (module docstring), float64."""
-    frames = np.asarray(frames, np.float64)
-    out = frames.copy()
-    channels = np.moveaxis(frames[..., :3], -1, 0)  # (3, ..., T)
-    smoothed = running_median(channels)
-    smoothed[2] = running_mean(smoothed[2])
-    out[..., :3] = np.moveaxis(smoothed, 0, -1)
+    """(..., T, 4) frames as a viewer sees them (module docstring), float64; one channel at a time, so the
+    running windows of a long track hold one channel's frames at once."""
+    out = np.array(frames, np.float64)
+    for channel in range(3):
+        out[..., channel] = running_median(np.swapaxes(out[..., channel : channel + 1], -1, -2))[..., 0, :]
+    out[..., 2] = running_mean(out[..., 2])
     return out
