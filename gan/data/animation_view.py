@@ -38,6 +38,6 @@ def animation_view(frames: np.ndarray) -> np.ndarray:
     running windows of a long track hold one channel's frames at once."""
     out = np.array(frames, np.float64)
     for channel in range(3):
-        out[..., channel] = running_median(np.swapaxes(out[..., channel : channel + 1], -1, -2))[..., 0, :]
+        out[..., channel] = running_median(out[..., channel])
     out[..., 2] = running_mean(out[..., 2])
     return out
