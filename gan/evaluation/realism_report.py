@@ -1,7 +1,7 @@
 """Realism of synthetic sources next to the recordings: numbers (``compare``) and markdown (``markdown``).
 
 Used by ``gazeexport evaluate`` (gan.evaluation) and ``benchmarks/realism.py``. Everything is compared as a
-viewer sees it: the recordings through gan.data.animation_view (``compare`` views them), and a source as
+viewer sees it: the recordings through gan.data.animation_view (``compare`` views both references), and a source as
 (windows as seen, their (n, 5) bins): a model's as its exported file plays them (gan.sampling.as_played), the
 procedural baseline's through the view, as the recordings whose steps it draws. A source without personality
 (the baseline) gets the bins of random real windows, so its per-bin cells compare it with every bin. The
@@ -47,13 +47,13 @@ TARGETS = (
 
 
 def well_tracked_reference(recordings) -> two_sample.Windows | None:
-    """The recordings' windows with no tracker loss at all (the data's 50-500 ms blinks bridged) in the animation
-    view, grouped by participant; None when no window is clear."""
+    """The recordings' windows with no tracker loss at all (the data's 50-500 ms blinks bridged), grouped by
+    participant; None when no window is clear."""
     try:
         frames, _, owners = make_windows(recordings, max_bridged_s=WELL_TRACKED)
     except InputError:
         return None
-    return two_sample.Windows(animation_view(frames), owners)
+    return two_sample.Windows(frames, owners)
 
 
 def compare(
@@ -65,16 +65,16 @@ def compare(
     lap=lambda name: None,
     well_tracked: two_sample.Windows | None = None,
 ) -> dict:
-    """Every measure for the ``real`` windows (as gan.data.windows makes them) and each source (module docstring);
-    ``lap(step)`` after each step; ``well_tracked``: the second reference of the two-sample test
-    (well_tracked_reference)."""
+    """Every measure for the ``real`` windows and each source (module docstring); ``lap(step)`` after each step;
+    ``well_tracked``: the second reference of the two-sample test (well_tracked_reference). Both references as
+    gan.data.windows makes them: they are taken through the animation view here."""
     real = animation_view(real)
     everything = {"real": real} | {name: windows for name, (windows, _) in sources.items()}
     result = {"realism": {name: realism(windows) for name, windows in everything.items()}}
     lap("realism measures")
     references = {"bridged": two_sample.Windows(real, np.asarray(owners))}
     if well_tracked is not None and len(np.unique(well_tracked.groups)) >= 2:
-        references["well-tracked"] = well_tracked
+        references["well-tracked"] = two_sample.Windows(animation_view(well_tracked.frames), well_tracked.groups)
     result["two_sample"], result["two_sample_control"] = two_sample_tests(references, sources, seed)
     lap("two-sample tests")
     distances = {name: event_distances(windows, drawn, real, bins) for name, (windows, drawn) in sources.items()}
