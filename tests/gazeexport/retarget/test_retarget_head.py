@@ -145,7 +145,8 @@ def test_a_character_without_a_head_joint_is_refused_in_one_line(avatar_files, t
 
 
 def test_sample_turns_a_characters_head_toward_its_targets(avatar_files, tmp_path):
-    """``sample --look-at --head --rig``: the character's head joint turns as far as the sampled head does."""
+    """``sample --look-at --head --rig``: the character's head joint turns from its rest pose as far as the sampled
+    head does, at every key."""
     targets = REPO / "examples" / "look_at_wide.csv"  # shifts of 40 and 85 deg: the head turns 18 deg
     output = tmp_path / "rpm.glb"
     command = ["sample", "--ocean", "HMLHL", "--duration", "8s", "--look-at", str(targets), "--head"]
@@ -155,11 +156,16 @@ def test_sample_turns_a_characters_head_toward_its_targets(avatar_files, tmp_pat
     head = next(i for i, n in enumerate(document["nodes"]) if n.get("name") == "Head")
     animation = document["animations"][-1]
     channel = next(c for c in animation["channels"] if c["target"] == {"node": head, "path": "rotation"})
-    keys = read_accessor(document, [asset.bin_chunk], animation["samplers"][channel["sampler"]]["output"])
-    # rotation angles: the joint's turn from its first key (the head at rest) against the sampled head's
-    from_rest = multiply(keys.astype(float), np.asarray(keys[0], float) * [-1, -1, -1, 1])
-    turned = np.degrees(2 * np.arccos(np.clip(np.abs(from_rest[:, 3]), 0, 1)))
+    sampler = animation["samplers"][channel["sampler"]]
+    times = read_accessor(document, [asset.bin_chunk], sampler["input"]).astype(float).ravel()
+    keys = read_accessor(document, [asset.bin_chunk], sampler["output"]).astype(float)
+    # key by key, the joint's turn from its rest pose against the sampled head's at that time; the test avatar's
+    # head sits in a frame that faces the character's +Z, so the turn is the sampled head's own look rotation
+    rest = np.asarray(document["nodes"][head].get("rotation", [0.0, 0.0, 0.0, 1.0]), float)
+    from_rest = multiply(keys, rest * [-1, -1, -1, 1])
     sampled = sample_code("HMLHL", 8.0, 0, direction=Direction(LookAt(read_look_at_csv(targets)), head=True)).track
-    fick = look_rotations(angles_to_directions(sampled.head_yaw_deg, sampled.head_pitch_deg))
-    expected = np.degrees(2 * np.arccos(np.clip(np.abs(fick[:, 3]), 0, 1)))
-    assert expected.max() > 15 and abs(turned.max() - expected.max()) < 0.5, (turned.max(), expected.max())
+    yaw, pitch = (np.interp(times, sampled.time, angles) for angles in (sampled.head_yaw_deg, sampled.head_pitch_deg))
+    expected = look_rotations(angles_to_directions(yaw, pitch))
+    assert np.degrees(2 * np.arccos(np.abs(expected[:, 3]).min())) > 15  # the head turns by more than 15 deg
+    same_sign = np.sign(np.sum(from_rest * expected, axis=1))[:, None]
+    np.testing.assert_allclose(from_rest * same_sign, expected, atol=1e-4)  # as far, that way and then
