@@ -33,7 +33,7 @@ def row(model, label: int, direction: Direction, seeds: int, seconds: float) -> 
     tracks = [sample(model, label, seconds, seed, direction=direction) for seed in range(seeds)]
     lengths = np.concatenate([np.subtract(*runs(t.blink > 0)[::-1]) for t in tracks])
     per_minute = len(lengths) / (sum(t.duration for t in tracks) / 60)
-    frames = np.stack([np.stack([t.x, t.y, t.pupil_mm, t.blink], 1)[:7200] for t in tracks])
+    frames = np.stack([t.frames()[:7200] for t in tracks])
     slope, intercept = main_sequence(frames)
     spread = np.mean([t.x.std() + t.y.std() for t in tracks])
     pupil = np.mean([t.pupil_mm.mean() for t in tracks])

@@ -146,7 +146,7 @@ def main() -> None:
                     leaving += more_leaving
                     arriving += more_arriving
                     if attention == 1.0:
-                        frames = np.stack([clip.x, clip.y, clip.pupil_mm, clip.blink], axis=1)
+                        frames = clip.frames()
                         whole = len(frames) // WINDOW * WINDOW
                         windows.append(frames[:whole].reshape(-1, WINDOW, 4))
             held_error = np.concatenate(held)

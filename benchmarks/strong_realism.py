@@ -64,16 +64,12 @@ def cut(frames: np.ndarray) -> np.ndarray:
     return frames[: count * WINDOW].reshape(count, WINDOW, 4)
 
 
-def track_frames(track) -> np.ndarray:
-    return np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1).astype(np.float64)
-
-
 def played(track, folder: Path, rig, clean: bool) -> np.ndarray:
     """(T, 4) what the .glb that ``sample`` writes for ``track`` plays, read back with gazeexport.animation.clip
     (a clean model's tracks animated as they are, as gazeexport.jobs does)."""
     path = folder / "clip.glb"
     path.write_bytes(glb_bytes(animate(track, rig, fps=RATE_HZ, smooth=not clean), rig))
-    return track_frames(read_clip(path))
+    return read_clip(path).frames()
 
 
 def synthetic(model, owners: np.ndarray, bins: np.ndarray, seed: int, with_played: bool):
@@ -87,7 +83,7 @@ def synthetic(model, owners: np.ndarray, bins: np.ndarray, seed: int, with_playe
             label = joint_class(tuple(int(b) for b in bins[owners == participant][0]))
             for clip in range(int(np.ceil(count * WINDOW / RATE_HZ / CLIP_S))):
                 track = sample(model, label, CLIP_S, seed * 100_000 + int(participant) * 100 + clip)
-                sides = [("", as_played(model, track_frames(track)[None])[0])]
+                sides = [("", as_played(model, track.frames()[None])[0])]
                 if with_played:
                     sides.append((" played", played(track, Path(folder), rig, model.tracks_are_clean)))
                 for suffix, frames in sides:

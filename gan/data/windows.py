@@ -92,7 +92,7 @@ def load_recordings(root: Path) -> tuple[list[Recording], DataSummary]:
             summary.skipped[participant] = str(error)
             continue
         track, report = read_participant(root, participant)  # broken files (e.g. unequal rows) are an error
-        features = np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1)
+        features = track.frames()
         long_loss = long_losses(report.lost, MAX_BRIDGED_S)
         recordings.append(
             Recording(participant, bins[participant], features, long_loss, report.strict_invalid, report.lost)

@@ -249,6 +249,5 @@ def _traces(
     joint = {"evaluated": models["joint"]} if "joint" in models else {}
     for name, model in (joint | others).items():
         track = sample(model, label, (frames - 1) / RATE_HZ, config.seed)
-        channels = [track.x, track.y, track.pupil_mm, track.blink]
-        result[f"{name} ({code(class_bins(label))})"] = as_played(model, np.stack(channels, axis=1)[None])[0]
+        result[f"{name} ({code(class_bins(label))})"] = as_played(model, track.frames()[None])[0]
     return result

@@ -82,6 +82,10 @@ class GazeTrack:
         """Seconds from the first to the last sample."""
         return float(self.time[-1] - self.time[0])
 
+    def frames(self) -> np.ndarray:
+        """(N, 4) float64 x, y, pupil_mm, blink: the channels gan/ works on, one row per sample."""
+        return np.stack([self.x, self.y, self.pupil_mm, self.blink], axis=1).astype(np.float64)
+
 
 def _is_binary(values: np.ndarray) -> bool:
     return bool(np.all((values == 0) | (values == 1)))

@@ -136,7 +136,7 @@ def test_the_default_pupil_does_not_pulse():
     count, minutes = 0, 0.0
     for seed, code in enumerate(((0, 2, 2, 0, 2), (2, 1, 0, 2, 0), (1, 1, 1, 1, 1), (2, 2, 2, 2, 2))):
         track = sample(model, joint_class(code), 120.0, seed)
-        view = np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1)
+        view = track.frames()
         away = ~scanpath.near_blink(view[:, 3] > 0.5, int(stats.PULSE_S * RATE_HZ))
         count += stats.pulses(view[:, 2], away)
         minutes += away.sum() / RATE_HZ / 60
@@ -156,7 +156,7 @@ def test_the_default_pupil_moves_as_slowly_as_the_recordings_when_played():
     windows = []
     for seed, code in enumerate(((0, 2, 2, 0, 2), (2, 1, 0, 2, 0), (1, 1, 1, 1, 1), (2, 2, 2, 2, 2))):
         track = sample(model, joint_class(code), 120.0, seed)
-        frames = np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1)
+        frames = track.frames()
         windows.append(frames[:7200].reshape(-1, 300, 4))
     features = rich_features.features(np.concatenate(windows))
     speed = {q: np.median(features[:, rich_features.NAMES.index(f"pupil_speed_p{q}")]) for q in (50, 90)}

@@ -14,18 +14,14 @@ from rigs import load_rig
 GAZE_ATOL = 1e-3
 
 
-def frames_of(track) -> np.ndarray:
-    return np.stack([track.x, track.y, track.pupil_mm, track.blink], axis=1).astype(np.float64)
-
-
 @pytest.mark.parametrize("name", ["events", "paper"])
 def test_as_played_is_what_the_exported_glb_plays(name, tmp_path):
     model = load_model(SHIPPED_SETS[name] / "joint")
     track = sample(model, joint_class(parse_code("HMLHL")), 10.0, 3)
     rig, path = load_rig("reference"), tmp_path / "clip.glb"
     path.write_bytes(glb_bytes(animate(track, rig, fps=RATE_HZ, smooth=not model.tracks_are_clean), rig))
-    played = frames_of(read_clip(path))
-    raw = frames_of(track)
+    played = read_clip(path).frames()
+    raw = track.frames()
     seen = as_played(model, raw[None])[0]
     # device units (1e-3 is about 0.1 deg): read back from the eyes' float32 rotations, which converge 1.5 m ahead
     np.testing.assert_allclose(seen[:, :2], played[:, :2], atol=GAZE_ATOL)

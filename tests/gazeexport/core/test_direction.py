@@ -57,7 +57,7 @@ def test_gaze_range_scales_spread_and_keeps_the_main_sequence(model):
     own, narrow = clips(model, Direction(), seeds=[1, 2]), clips(model, Direction(gaze_range=0.5), seeds=[1, 2])
     spread = lambda tracks: np.mean([np.std(t.x) + np.std(t.y) for t in tracks])  # noqa: E731
     assert 0.4 <= spread(narrow) / spread(own) <= 0.7
-    frames = lambda tracks: np.stack([np.stack([t.x, t.y, t.pupil_mm, t.blink], 1)[:7200] for t in tracks])  # noqa: E731
+    frames = lambda tracks: np.stack([t.frames()[:7200] for t in tracks])  # noqa: E731
     (own_slope, _), (narrow_slope, _) = main_sequence(frames(own)), main_sequence(frames(narrow))
     assert narrow_slope == pytest.approx(own_slope, rel=0.15)
 
