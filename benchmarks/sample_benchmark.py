@@ -60,27 +60,28 @@ def main() -> None:
 def end_to_end(repeats: int) -> None:
     """Print each shipped set's `gazeexport sample` of 60 s (glb, usda, csv) in fresh processes: the median
     wall time and the largest peak RSS of ``repeats``."""
-    folder = Path(tempfile.mkdtemp(prefix="gazeexport-sample-"))
     cli = str(Path(sys.executable).with_name("gazeexport"))
     for name in SHIPPED_SETS:
-        seconds, peak = fresh_process(
-            [
-                cli,
-                "sample",
-                "--ocean",
-                "HMLHL",
-                "--duration",
-                "60s",
-                "--model",
-                name,
-                "-o",
-                str(folder / "clip.glb"),
-                "--format",
-                "glb,usda,csv",
-                "--force",
-            ],
-            repeats,
-        )
+        with tempfile.TemporaryDirectory(prefix="gazeexport-sample-") as made:
+            folder = Path(made)
+            seconds, peak = fresh_process(
+                [
+                    cli,
+                    "sample",
+                    "--ocean",
+                    "HMLHL",
+                    "--duration",
+                    "60s",
+                    "--model",
+                    name,
+                    "-o",
+                    str(folder / "clip.glb"),
+                    "--format",
+                    "glb,usda,csv",
+                    "--force",
+                ],
+                repeats,
+            )
         print(
             f"gazeexport sample --ocean HMLHL --duration 60s --model {name} (glb, usda, csv): {seconds:.2f} s, "
             f"peak RSS {peak:.0f} MiB (time: median of {repeats}; peak RSS: the largest)"
