@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import sys
+import threading
 from pathlib import Path
 
 import click
@@ -484,10 +487,37 @@ def list_rigs() -> None:
         click.echo(line)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point: runs the CLI, turns bad input into one line on stderr and exit status 2."""
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread as Ctrl-C raises KeyboardInterrupt: the command's ``with`` blocks and
+    ``finally`` clauses (temporary folders, all-or-nothing writes) clean up on the way out. A BaseException, so
+    no ``except Exception`` on the way swallows it."""
+
+
+def _terminate(number, frame) -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # the process is ending: a second SIGTERM must not cut its clean-up
+    raise Terminated
+
+
+@contextlib.contextmanager
+def _sigterm_raises():
+    """Within: SIGTERM raises Terminated (in the main thread only, where Python runs signal handlers)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        result = cli.main(args=argv, prog_name="gazeexport", standalone_mode=False)
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: runs the CLI, turns bad input into one line on stderr and exit status 2; Ctrl-C and SIGTERM
+    into ``gazeexport: stopped`` and the shell's 128 + the signal's number (130, 143), after the command has
+    cleaned up."""
+    try:
+        with _sigterm_raises():
+            result = cli.main(args=argv, prog_name="gazeexport", standalone_mode=False)
     except (InputError, click.ClickException) as error:
         message = error.format_message() if isinstance(error, click.ClickException) else str(error)
         click.echo(f"gazeexport: error: {message}", err=True)
@@ -495,6 +525,9 @@ def main(argv: list[str] | None = None) -> int:
     except click.exceptions.Abort:  # Ctrl-C (click turns KeyboardInterrupt into Abort): the shell's 128 + SIGINT
         click.echo("gazeexport: stopped", err=True)
         return 130
+    except Terminated:
+        click.echo("gazeexport: stopped", err=True)
+        return 128 + signal.SIGTERM
     return result if isinstance(result, int) else 0
 
 

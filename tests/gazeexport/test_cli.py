@@ -309,6 +309,41 @@ def test_output_names_near_the_limits_are_written_or_refused_in_one_line(tmp_pat
     assert "is longer than 4095 bytes" in err and err.count("\n") == 1
 
 
+@pytest.mark.parametrize("name", ["SIGINT", "SIGTERM"])
+def test_a_stop_while_the_usd_is_written_leaves_no_temporary_folder(tmp_path, name):
+    """Ctrl-C or SIGTERM while ``sample`` writes an hour's .usda through its temporary folder: exit 130 or 143
+    with one line, and neither the folder nor an output left (the folder lies in the system's temporary
+    directory, here TMPDIR under tmp_path)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    temporary, outputs = tmp_path / "tmp", tmp_path / "out"
+    temporary.mkdir()
+    outputs.mkdir()
+    command = [sys.executable, "-m", "gazeexport", "sample", "--ocean", "HMLHL", "--duration", "1h"]
+    command += ["-o", str(outputs / "long.glb"), "--format", "glb,usda"]
+    process = subprocess.Popen(
+        command,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "TMPDIR": str(temporary)},
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # Ctrl-C's default, as in a terminal
+    )
+    deadline = time.monotonic() + 120
+    while not any(temporary.glob("gazeexport-usd-*")):  # the .usda is being written
+        assert process.poll() is None and time.monotonic() < deadline, "the USD write was never seen"
+        time.sleep(0.005)
+    number = getattr(signal, name)
+    process.send_signal(number)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 128 + number and err.strip() == "gazeexport: stopped"
+    assert list(temporary.iterdir()) == [] and list(outputs.iterdir()) == []
+
+
 def test_ctrl_c_stops_a_long_sample_at_once_and_leaves_nothing(tmp_path):
     """SIGINT while a 2 h directed clip is sampled: exit 130 with one line, within seconds, and no file."""
     import signal
